@@ -1,0 +1,276 @@
+"""Airframes: load the MJCF models, build multi-aircraft scenes, find and set aircraft states.
+
+Conventions (the model files state them too):
+    body frame x forward, y left, z up; world frame z up, so altitude is the z coordinate.
+    Euler angles (roll, pitch, heading) compose as R = Rz(heading) Ry(-pitch) Rx(roll): roll > 0
+    is right wing down, pitch > 0 nose up, heading counter-clockwise from world +x seen from
+    above. With these signs a coordinated turn has heading' = -(g / V) tan(roll) (a right bank
+    turns clockwise), the kinematic model of Hung & Givigi.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+import hut_mj.aero.build as _build
+from hut_mj.aero import reference
+
+AIRFRAMES: tuple[str, ...] = ("mav", "uav_z", "uav_zd")
+#: The paper's team: (aircraft name, airframe). Formation1 = UAVz1 + UAVzd1, Formation2 likewise.
+TEAM: tuple[tuple[str, str], ...] = (
+    ("MAV", "mav"), ("UAVz1", "uav_z"), ("UAVzd1", "uav_zd"), ("UAVz2", "uav_z"),
+    ("UAVzd2", "uav_zd"))
+
+
+def model_path(airframe: str) -> Path:
+    """Path of an airframe's MJCF file.
+
+    Raises:
+        ValueError: unknown airframe (the message lists the valid ones).
+    """
+    if airframe not in AIRFRAMES:
+        raise ValueError(f"unknown airframe {airframe!r}; choose one of {', '.join(AIRFRAMES)}")
+    return Path(str(resources.files("hut_mj.models").joinpath(f"{airframe}.xml")))
+
+
+def _airframe_xml(airframe: str, aero: bool) -> str:
+    """The airframe's MJCF text, with the hut.aero plugin removed when ``aero`` is False."""
+    text = model_path(airframe).read_text()
+    if aero:
+        return text
+    root = ET.fromstring(text)
+    for extension in root.findall("extension"):
+        root.remove(extension)
+    for body in root.iter("body"):
+        for plugin in body.findall("plugin"):
+            body.remove(plugin)
+    return ET.tostring(root, encoding="unicode")
+
+
+def _spec(airframe: str, aero: bool) -> mujoco.MjSpec:
+    _build.load()
+    return mujoco.MjSpec.from_string(_airframe_xml(airframe, aero))
+
+
+def load_airframe(name: str, aero: bool = True) -> mujoco.MjModel:
+    """Load one airframe (``"mav"``, ``"uav_z"`` or ``"uav_zd"``) as a compiled model.
+
+    Args:
+        name: the airframe.
+        aero: keep the hut.aero plugin; False gives the same rigid bodies and actuators with no
+            aerodynamics (ballistic flight, and the plugin-cost benchmark).
+
+    Returns:
+        The MjModel; its aircraft body is named after the airframe.
+
+    Raises:
+        ValueError: unknown airframe, or a bad MJCF (MuJoCo's or hut.aero's message).
+    """
+    return _spec(name, aero).compile()
+
+
+def build_scene(aircraft: Sequence[tuple[str, str]] = TEAM, aero: bool = True,
+                ground: bool = True) -> mujoco.MjModel:
+    """Compile a scene with several aircraft.
+
+    Each airframe is attached with the prefix ``"<name>/"``: aircraft ``UAVz1`` has body
+    ``UAVz1/uav_z``, free joint ``UAVz1/root`` and actuators ``UAVz1/aileron`` etc.
+
+    Args:
+        aircraft: (name, airframe) pairs; the default is the paper's team of five.
+        aero: keep the hut.aero plugin on every aircraft.
+        ground: add a ground plane (visual only: aircraft geoms do not collide).
+
+    Raises:
+        ValueError: duplicate or empty aircraft names, or an unknown airframe.
+    """
+    names = [n for n, _ in aircraft]
+    if not names:
+        raise ValueError("a scene needs at least one (name, airframe) pair")
+    if len(set(names)) != len(names) or any(not n or "/" in n for n in names):
+        raise ValueError(f"aircraft names must be unique, non-empty and contain no '/': {names}")
+    _build.load()
+    scene = mujoco.MjSpec()
+    scene.modelname = "hut_scene"
+    first = _spec(aircraft[0][1], aero)
+    # the scene's physics options are the airframes' (they share them: timestep, integrator,
+    # gravity, wind, autoreset off)
+    for option in ("timestep", "integrator", "gravity", "wind", "disableflags"):
+        setattr(scene.option, option, getattr(first.option, option))
+    scene.compiler.degree = False
+    if ground:
+        scene.worldbody.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE,
+                                 size=[0, 0, 1], rgba=[0.35, 0.45, 0.3, 1], contype=0,
+                                 conaffinity=0)
+        scene.worldbody.add_light(name="sun", pos=[0, 0, 1000], dir=[0, 0, -1],
+                                  type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    for name, airframe in aircraft:
+        child = _spec(airframe, aero)
+        scene.attach(child, prefix=f"{name}/", frame=scene.worldbody.add_frame())
+    return scene.compile()
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """Operating envelope of an airframe (m/s), from the model's ``hut:*`` numerics."""
+
+    cruise_speed: float
+    speed_min: float
+    speed_max: float
+    missiles: int
+
+
+@dataclass(frozen=True)
+class Aircraft:
+    """Indices of one aircraft inside a compiled model."""
+
+    name: str          # aircraft name ("UAVz1"), or the airframe for a single-airframe model
+    airframe: str      # "mav", "uav_z" or "uav_zd"
+    body: int
+    qpos: int          # address of the free joint's 7 qpos (position, quaternion w x y z)
+    dof: int           # address of its 6 dofs (world linear velocity, body angular velocity)
+    actuators: tuple[int, int, int, int]  # aileron, elevator, rudder, throttle
+    envelope: Envelope
+    cg_offset: tuple[float, float, float]  # centre of mass (with stores) in the body frame
+
+    @property
+    def prefix(self) -> str:
+        return "" if self.name == self.airframe else f"{self.name}/"
+
+
+def aircraft_in(model: mujoco.MjModel) -> list[Aircraft]:
+    """Every aircraft of a model built by ``load_airframe`` or ``build_scene``, in body order."""
+    found = []
+    # centres of mass at the default pose (identity orientations), for cg_offset
+    scratch = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, scratch)
+    mujoco.mj_comPos(model, scratch)
+    for body in range(1, model.nbody):
+        if model.body_parentid[body] != 0:
+            continue
+        full = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body) or ""
+        prefix, _, airframe = full.rpartition("/")
+        if airframe not in AIRFRAMES:
+            continue
+        ns = f"{prefix}/" if prefix else ""
+        jnt = model.body_jntadr[body]
+
+        def numeric(key: str) -> float:
+            return float(model.numeric(f"{ns}hut:{key}").data[0])
+
+        def actuator(key: str) -> int:
+            return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{ns}{key}")
+
+        found.append(Aircraft(
+            name=prefix or airframe, airframe=airframe, body=body,
+            qpos=int(model.jnt_qposadr[jnt]), dof=int(model.jnt_dofadr[jnt]),
+            actuators=tuple(actuator(k) for k in reference.ACTUATOR_KEYS),
+            envelope=Envelope(numeric("cruise_speed"), numeric("speed_min"),
+                              numeric("speed_max"), int(numeric("missiles"))),
+            cg_offset=tuple(scratch.subtree_com[body] - scratch.xpos[body])))
+    return found
+
+
+def find_aircraft(model: mujoco.MjModel, name: str | None = None) -> Aircraft:
+    """The aircraft called ``name`` (or the only one when ``name`` is None)."""
+    every = aircraft_in(model)
+    if name is None and len(every) == 1:
+        return every[0]
+    for aircraft in every:
+        if aircraft.name == name:
+            return aircraft
+    raise ValueError(f"no aircraft {name!r}; the model has {[a.name for a in every]}")
+
+
+def euler_to_quat(roll: float, pitch: float, heading: float) -> np.ndarray:
+    """MuJoCo quaternion (w, x, y, z) of R = Rz(heading) Ry(-pitch) Rx(roll)."""
+    q = np.zeros(4)
+    parts = []
+    for axis, angle in ((2, heading), (1, -pitch), (0, roll)):
+        part = np.zeros(4)
+        part[0] = math.cos(angle / 2)
+        part[1 + axis] = math.sin(angle / 2)
+        parts.append(part)
+    mujoco.mju_mulQuat(q, parts[0], parts[1])
+    out = np.zeros(4)
+    mujoco.mju_mulQuat(out, q, parts[2])
+    return out
+
+
+def quat_to_euler(quat) -> tuple[float, float, float]:
+    """(roll, pitch, heading) of a MuJoCo quaternion, inverse of ``euler_to_quat``."""
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, np.asarray(quat, dtype=float))
+    R = R.reshape(3, 3)
+    heading = math.atan2(R[1, 0], R[0, 0])
+    pitch = math.asin(float(np.clip(R[2, 0], -1, 1)))
+    roll = math.atan2(R[2, 1], R[2, 2])
+    return roll, pitch, heading
+
+
+def set_controls(model: mujoco.MjModel, data: mujoco.MjData, aircraft: Aircraft,
+                 aileron: float, elevator: float, rudder: float, throttle: float,
+                 settled: bool = True) -> None:
+    """Command the four actuators; with ``settled`` also set the servo states to the commands
+    (as if held for a long time), clamped to the actuator limits."""
+    for actuator, value in zip(aircraft.actuators, (aileron, elevator, rudder, throttle)):
+        lo, hi = model.actuator_ctrlrange[actuator]
+        data.ctrl[actuator] = value
+        adr = model.actuator_actadr[actuator]
+        if settled and adr >= 0:
+            data.act[adr] = min(max(value, lo), hi)
+
+
+def set_pose(model: mujoco.MjModel, data: mujoco.MjData, aircraft: Aircraft, position,
+             roll: float, pitch: float, heading: float, velocity_world, omega_body) -> None:
+    """Set an aircraft's pose and velocities. ``position`` and ``velocity_world`` are of its
+    centre of mass (world frame), ``omega_body`` its body rates (body frame, rad/s)."""
+    quat = euler_to_quat(roll, pitch, heading)
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, quat)
+    R = R.reshape(3, 3)
+    offset = R @ np.asarray(aircraft.cg_offset)  # body origin -> centre of mass
+    omega_world = R @ np.asarray(omega_body, float)
+    data.qpos[aircraft.qpos:aircraft.qpos + 3] = np.asarray(position, float) - offset
+    data.qpos[aircraft.qpos + 3:aircraft.qpos + 7] = quat
+    # the free joint's linear velocity is of the body origin
+    data.qvel[aircraft.dof:aircraft.dof + 3] = (np.asarray(velocity_world, float)
+                                                - np.cross(omega_world, offset))
+    data.qvel[aircraft.dof + 3:aircraft.dof + 6] = omega_body
+
+
+def mass(model: mujoco.MjModel, aircraft: Aircraft) -> float:
+    """Total mass of the aircraft and its stores (kg)."""
+    return float(model.body_subtreemass[aircraft.body])
+
+
+def centre_of_mass(data: mujoco.MjData, aircraft: Aircraft) -> np.ndarray:
+    """World position of the aircraft's centre of mass (valid after the position stage)."""
+    return data.subtree_com[aircraft.body].copy()
+
+
+class NonFiniteStateError(FloatingPointError):
+    """An aircraft's state is not finite (NaN or infinite position, attitude or velocity)."""
+
+
+def check_finite(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """Raise NonFiniteStateError naming every aircraft whose state is not finite.
+
+    hut.aero raises on its own when it meets a non-finite air-relative state; this covers
+    models without the plugin and states written from Python between steps.
+    """
+    bad = [a.name for a in aircraft_in(model)
+           if not (np.isfinite(data.qpos[a.qpos:a.qpos + 7]).all()
+                   and np.isfinite(data.qvel[a.dof:a.dof + 6]).all())]
+    if bad:
+        raise NonFiniteStateError(
+            f"non-finite state of aircraft {', '.join(bad)} at t={data.time:g} s: reset the "
+            "simulation (mj_resetData) or set a finite state")

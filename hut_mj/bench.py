@@ -1,0 +1,124 @@
+"""``hut bench physics``: physics throughput with and without the hut.aero plugin.
+
+Steps per second of ``mj_step`` for one airframe (UAV_Z) and for the five-aircraft team scene,
+on a single MjData and on a ``mujoco.batch.Batch`` of many simulations over all cores, each with
+the plugin and with it removed (same bodies, actuators and timestep). The two variants of a case
+run interleaved, repeat after repeat, so machine noise hits both alike; figures are medians.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import time
+
+import mujoco
+import numpy as np
+from mujoco import batch as mjbatch
+from tqdm import tqdm
+
+import hut_mj
+from hut_mj.trim import trim
+
+GOAL_RATIO = 0.8  # with-plugin throughput over bare MuJoCo
+
+
+def _cruise_state(model: mujoco.MjModel) -> mujoco.MjData:
+    """Every aircraft of an aero model in trimmed cruise, 200 m apart. The plugin-free twin of
+    a model has the same state layout, so the same state starts both."""
+    data = mujoco.MjData(model)
+    for i, aircraft in enumerate(hut_mj.aircraft_in(model)):
+        trim(model, aircraft, aircraft.envelope.cruise_speed).apply(
+            model, data, aircraft, position=(0, 200.0 * i, 1000))
+    return data
+
+
+def _scene(name: str, aero: bool) -> mujoco.MjModel:
+    return hut_mj.build_scene(aero=aero) if name == "team" else hut_mj.load_airframe(name, aero)
+
+
+def _time_single(model, start, nstep):
+    data = mujoco.MjData(model)
+    data.qpos[:], data.qvel[:], data.act[:], data.ctrl[:] = (
+        start.qpos, start.qvel, start.act, start.ctrl)
+    mujoco.mj_forward(model, data)
+    t0 = time.perf_counter()
+    mujoco.mj_step(model, data, nstep=nstep)
+    return nstep / (time.perf_counter() - t0)
+
+
+def _time_batch(sims, start, nstep):
+    sims.reset()
+    sims.qpos[:], sims.qvel[:], sims.act[:], sims.ctrl[:] = (
+        start.qpos, start.qvel, start.act, start.ctrl)
+    t0 = time.perf_counter()
+    sims.step(nstep=nstep)
+    return sims.nsim * nstep / (time.perf_counter() - t0)
+
+
+def physics(nsim: int = 256, repeats: int = 7, quick: bool = False,
+            progress: bool = True) -> dict:
+    """Run the benchmark and return its figures (see the module docstring).
+
+    Args:
+        nsim: simulations in the batch.
+        repeats: timed repeats per figure (the median is reported).
+        quick: tiny step counts, for smoke tests (figures are then noisy).
+        progress: show a progress bar on stderr.
+    """
+    single_steps = 2000 if quick else 40000
+    batch_steps = 10 if quick else 100
+    cases = []
+    jobs = [(scene, mode) for scene in ("uav_z", "team") for mode in ("single", "batch")]
+    for scene, mode in tqdm(jobs, desc="bench physics", disable=not progress):
+        models = {aero: _scene(scene, aero) for aero in (True, False)}
+        start = _cruise_state(models[True])
+        sims = ({aero: mjbatch.Batch(models[aero], nsim=nsim, nthread=0) for aero in models}
+                if mode == "batch" else None)
+        rates = {True: [], False: []}
+        for _ in range(repeats):
+            for aero in (True, False):
+                if mode == "single":
+                    rates[aero].append(_time_single(models[aero], start, single_steps))
+                else:
+                    rates[aero].append(_time_batch(sims[aero], start, batch_steps))
+        timestep = models[True].opt.timestep
+        naircraft = len(hut_mj.aircraft_in(models[True]))
+        for aero in (True, False):
+            steps = statistics.median(rates[aero])
+            cases.append(dict(scene=scene, aircraft=naircraft, mode=mode, aero=aero,
+                              nsim=nsim if mode == "batch" else 1,
+                              threads=sims[aero].nthread if sims else 1,
+                              steps_per_second=steps,
+                              realtime_factor=steps * timestep,
+                              aircraft_seconds_per_second=steps * timestep * naircraft))
+    ratios = {}
+    for scene, mode in jobs:
+        with_plugin, bare = (next(c["steps_per_second"] for c in cases
+                                  if c["scene"] == scene and c["mode"] == mode
+                                  and c["aero"] is aero) for aero in (True, False))
+        ratios[f"{scene}/{mode}"] = with_plugin / bare
+    return dict(
+        benchmark="physics", goal_ratio=GOAL_RATIO,
+        meets_goal=all(r >= GOAL_RATIO for r in ratios.values()),
+        ratios=ratios, cases=cases, repeats=repeats, quick=quick,
+        machine=dict(cpus=os.cpu_count(), platform=platform.platform(),
+                     python=platform.python_version(), mujoco=mujoco.__version__,
+                     numpy=np.__version__))
+
+
+def format_physics(result: dict) -> str:
+    """A terminal table of ``physics()``'s figures."""
+    lines = [f"{'scene':8} {'mode':7} {'nsim':>5} {'plugin':>7} {'steps/s':>12} "
+             f"{'x realtime':>11} {'aircraft-s/s':>13}"]
+    for c in result["cases"]:
+        lines.append(f"{c['scene']:8} {c['mode']:7} {c['nsim']:5d} {'on' if c['aero'] else 'off':>7} "
+                     f"{c['steps_per_second']:12,.0f} {c['realtime_factor']:11,.0f} "
+                     f"{c['aircraft_seconds_per_second']:13,.0f}")
+    lines.append("")
+    for key, ratio in result["ratios"].items():
+        flag = "ok" if ratio >= result["goal_ratio"] else "below goal"
+        lines.append(f"with/without plugin  {key:14} {ratio:.3f}  ({flag}, goal >= "
+                     f"{result['goal_ratio']})")
+    return "\n".join(lines)
