@@ -1,0 +1,165 @@
+"""Fly one airframe under the autopilot through a setpoint schedule, log it, measure steps.
+
+``hut fly`` is built on this; so are the autopilot tests and the reduced-model identification.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+import hut_mj
+from control.autopilot import ClosedLoop
+from hut_mj.outputs import write_atomic
+from hut_mj.trim import trim
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """From ``time`` (s) on, hold ``roll`` (rad), ``speed`` (m/s) and ``altitude`` (m)."""
+
+    time: float
+    roll: float
+    speed: float
+    altitude: float
+
+
+def load_schedule(path: str | Path) -> list[Setpoint]:
+    """Read a schedule CSV with header ``t,roll_deg,speed,altitude`` (one row per change).
+
+    Raises:
+        ValueError: missing columns, non-numeric or non-finite values, or times not increasing.
+    """
+    text = Path(path).read_text()
+    reader = csv.DictReader(io.StringIO(text))
+    need = {"t", "roll_deg", "speed", "altitude"}
+    if not reader.fieldnames or not need <= set(reader.fieldnames):
+        raise ValueError(f"{path}: the schedule needs the columns {sorted(need)}, found "
+                         f"{reader.fieldnames}; e.g. 't,roll_deg,speed,altitude' then "
+                         "'0,20,25,500'")
+    out = []
+    for line, row in enumerate(reader, start=2):
+        try:
+            values = {k: float(row[k]) for k in need}
+        except (TypeError, ValueError):
+            raise ValueError(f"{path}:{line}: not a number in {row}") from None
+        if not all(math.isfinite(v) for v in values.values()):
+            raise ValueError(f"{path}:{line}: non-finite value in {row}")
+        if out and values["t"] <= out[-1].time:
+            raise ValueError(f"{path}:{line}: times must increase ({values['t']} after "
+                             f"{out[-1].time})")
+        out.append(Setpoint(values["t"], math.radians(values["roll_deg"]), values["speed"],
+                            values["altitude"]))
+    if not out:
+        raise ValueError(f"{path}: the schedule has no rows")
+    return out
+
+
+@dataclass(frozen=True)
+class FlightLog:
+    """One sample per control period. Angles in rad, SI units; setpoints as clipped."""
+
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    roll: np.ndarray
+    pitch: np.ndarray
+    yaw: np.ndarray
+    course: np.ndarray   # direction of the ground velocity (yaw minus sideslip, roughly)
+    airspeed: np.ndarray
+    alpha: np.ndarray
+    beta: np.ndarray
+    roll_setpoint: np.ndarray
+    speed_setpoint: np.ndarray
+    altitude_setpoint: np.ndarray
+    aileron: np.ndarray
+    elevator: np.ndarray
+    rudder: np.ndarray
+    throttle: np.ndarray
+    clipped: int  # setpoints clipped to the airframe's limits over the flight
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the time series (angles in degrees, as the column names say) atomically."""
+        columns = [f.name for f in fields(self) if f.name != "clipped"]
+        degrees = {"roll", "pitch", "yaw", "course", "alpha", "beta", "roll_setpoint", "aileron",
+                   "elevator", "rudder"}
+        header = [f"{c}_deg" if c in degrees else c for c in columns]
+        table = np.column_stack([np.degrees(getattr(self, c)) if c in degrees
+                                 else getattr(self, c) for c in columns])
+        buffer = io.StringIO()
+        buffer.write(",".join(header) + "\n")
+        np.savetxt(buffer, table, delimiter=",", fmt="%.6g")
+        return write_atomic(path, buffer.getvalue())
+
+
+def fly(airframe: str, schedule: Sequence[Setpoint], duration: float,
+        start_altitude: float = 500.0, rate_hz: float = 50.0) -> FlightLog:
+    """Fly ``airframe`` from trimmed level cruise at ``start_altitude`` through ``schedule``.
+
+    Before the schedule's first time the aircraft holds its trim (level, cruise speed,
+    start altitude).
+    """
+    if not duration > 0:
+        raise ValueError(f"duration must be positive, got {duration}")
+    model = hut_mj.load_airframe(airframe)
+    aircraft = hut_mj.find_aircraft(model)
+    data = mujoco.MjData(model)
+    trim(model, aircraft, aircraft.envelope.cruise_speed).apply(
+        model, data, aircraft, position=(0.0, 0.0, start_altitude))
+    loop = ClosedLoop(model, data, rate_hz=rate_hz)
+    pending = sorted(schedule, key=lambda s: s.time)
+    loop.command(0.0, aircraft.envelope.cruise_speed, start_altitude)
+    rows = []
+    for _ in range(int(round(duration * rate_hz))):
+        while pending and pending[0].time <= loop.time + 1e-9:
+            s = pending.pop(0)
+            loop.command(s.roll, s.speed, s.altitude)
+        m = loop.measure()
+        ap = loop.autopilot
+        loop.step()
+        c = loop.last_commands[0]
+        rows.append((m.position[0, 0], m.position[0, 1], m.position[0, 2], m.roll[0],
+                     m.pitch[0], m.heading[0], m.course[0], m.airspeed[0], m.alpha[0], m.beta[0],
+                     ap.roll_setpoint[0], ap.speed_setpoint[0], ap.altitude_setpoint[0], *c))
+    a = np.array(rows)
+    t = np.arange(len(a)) / rate_hz
+    return FlightLog(t, *a.T, clipped=loop.autopilot.clipped_total)
+
+
+@dataclass(frozen=True)
+class StepMetrics:
+    """Figures of a step response: times (s) from the step, overshoot in % of the step."""
+
+    rise_time: float      # 10 % -> 90 % of the step
+    settling_time: float  # last time outside a band of 5 % of the step around the target
+    overshoot: float
+    steady_error: float   # mean error over the last 10 % of the record, signal units
+
+
+def step_metrics(t: np.ndarray, signal: np.ndarray, t_step: float, start: float,
+                 target: float, band: float = 0.05) -> StepMetrics:
+    """Measure the step response of ``signal`` from ``start`` to ``target`` at ``t_step``."""
+    after = t >= t_step
+    tt, y = t[after] - t_step, signal[after]
+    size = target - start
+    if size == 0:
+        raise ValueError("a step needs target != start")
+    progress = (y - start) / size
+    def first(level):
+        hits = np.flatnonzero(progress >= level)
+        return float(tt[hits[0]]) if hits.size else math.inf
+    outside = np.flatnonzero(np.abs(y - target) > band * abs(size))
+    settle = float(tt[outside[-1] + 1]) if outside.size and outside[-1] + 1 < len(tt) else (
+        math.inf if outside.size else 0.0)
+    tail = y[int(0.9 * len(y)):]
+    return StepMetrics(rise_time=first(0.9) - first(0.1), settling_time=settle,
+                       overshoot=float(max(0.0, 100 * (progress.max() - 1))),
+                       steady_error=float(np.mean(tail) - target))

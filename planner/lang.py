@@ -1,0 +1,1548 @@
+"""The domain language: entity types, attributes, terms, conditions, effects, actions, methods.
+
+It follows HATP (see ``docs/planner.md``):
+
+* An *entity* has a unique name and attributes. An attribute is **static** (set once, when the
+  problem is written) or **dynamic** (changed by action effects), and **atomic** (one value) or a
+  **set** (many values, with insertion ``<<=`` -> :class:`Insert` and membership ``>>`` ->
+  :class:`In`). *Agents* are entities of an agent type; each agent owns an action stream.
+* A **method** refines a compound task. It has a goal (termination condition: when it holds the
+  task is already achieved and decomposes to nothing), preconditions, free variables the planner
+  chooses, and subtasks that are fully or partially ordered by subtask id (``after=(1, 2)``).
+* An **action** is an atomic task with preconditions, effects, a cost function and a duration
+  function, parameterised by entities; its ``agents`` parameters name the streams it occupies.
+
+Terms are written as strings: ``"?x"`` is the parameter or variable ``x``, ``"?x.attr"`` an
+attribute of the entity bound to ``x`` (chains such as ``"?f.scout.position"`` follow entity
+references), :class:`Attr` names an attribute of a fixed entity, and anything else is a literal.
+"""
+
+from __future__ import annotations
+
+import operator
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+from planner.errors import (
+    ArityError,
+    AttributeKindError,
+    CyclicOrderingError,
+    DomainError,
+    StaticAttributeWriteError,
+    UndefinedAttributeError,
+    UndefinedParameterError,
+    UndefinedTaskError,
+    UndefinedTypeError,
+    did_you_mean,
+)
+
+#: Built-in value types an attribute or parameter may use besides entity type names.
+BUILTIN_VALUE_TYPES: dict[str, tuple[type, ...]] = {
+    "any": (object,),
+    "number": (int, float),
+    "int": (int,),
+    "float": (int, float),
+    "str": (str,),
+    "bool": (bool,),
+}
+
+_PYTHON_TYPE_NAMES = {int: "int", float: "float", str: "str", bool: "bool", object: "any"}
+
+
+class _NoDefault:
+    """Marker for an attribute without a default value."""
+
+    def __repr__(self) -> str:
+        return "NO_DEFAULT"
+
+
+NO_DEFAULT: Any = _NoDefault()
+
+
+class ReadView(Protocol):
+    """What conditions, costs and durations may call on a state."""
+
+    def get(self, entity: str, attribute: str) -> Any:
+        """Return an attribute's value."""
+
+    def entities(self, type_name: str) -> tuple[str, ...]:
+        """Return the entities of a type, in declaration order."""
+
+
+class WriteView(ReadView, Protocol):
+    """What effects may call on a state (on top of reading it)."""
+
+    def set(self, entity: str, attribute: str, value: Any) -> None:
+        """Assign an atomic dynamic attribute."""
+
+    def insert(self, entity: str, attribute: str, item: Any) -> None:
+        """Insert into a set dynamic attribute."""
+
+    def remove(self, entity: str, attribute: str, item: Any) -> None:
+        """Remove from a set dynamic attribute."""
+
+
+Binding = dict[str, Any]
+NumberOrFunction = float | int | Callable[[ReadView, Binding], float]
+
+
+def _type_name(value_type: str | type) -> str:
+    if isinstance(value_type, type):
+        if value_type not in _PYTHON_TYPE_NAMES:
+            raise DomainError(
+                f"value type {value_type!r} is not supported: use an entity type name or one of "
+                f"{sorted(BUILTIN_VALUE_TYPES)}"
+            )
+        return _PYTHON_TYPE_NAMES[value_type]
+    return value_type
+
+
+# --------------------------------------------------------------------------------------------
+# Entity types and attributes
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class AttributeSpec:
+    """Declaration of one attribute of an entity type.
+
+    Attributes:
+        static: ``True`` when the attribute is set once in the problem and never changes.
+        is_set: ``True`` for a set attribute (values are ``frozenset``), ``False`` for atomic.
+        value_type: Entity type name or built-in type name of the value (or of set members).
+        default: Initial value when the problem gives none; sets default to the empty set.
+        name: Filled in by :meth:`Domain.entity_type`.
+    """
+
+    static: bool
+    is_set: bool
+    value_type: str = "any"
+    default: Any = NO_DEFAULT
+    name: str = ""
+
+    @property
+    def kind(self) -> str:
+        """``"static atomic"``, ``"dynamic set"``, ... for messages."""
+        return ("static " if self.static else "dynamic ") + ("set" if self.is_set else "atomic")
+
+
+def static(value_type: str | type = "any", default: Any = NO_DEFAULT) -> AttributeSpec:
+    """Declare a static atomic attribute.
+
+    Args:
+        value_type: Entity type name or built-in type of the value.
+        default: Value used when the problem does not set one.
+
+    Returns:
+        The attribute declaration.
+    """
+    return AttributeSpec(static=True, is_set=False, value_type=_type_name(value_type), default=default)
+
+
+def dynamic(value_type: str | type = "any", default: Any = NO_DEFAULT) -> AttributeSpec:
+    """Declare a dynamic atomic attribute (changed by effects).
+
+    Args:
+        value_type: Entity type name or built-in type of the value.
+        default: Value used when the problem does not set one.
+
+    Returns:
+        The attribute declaration.
+    """
+    return AttributeSpec(static=False, is_set=False, value_type=_type_name(value_type), default=default)
+
+
+def static_set(value_type: str | type = "any") -> AttributeSpec:
+    """Declare a static set attribute (filled with ``<<=`` while the problem is written).
+
+    Args:
+        value_type: Entity type name or built-in type of the members.
+
+    Returns:
+        The attribute declaration (default: empty set).
+    """
+    return AttributeSpec(static=True, is_set=True, value_type=_type_name(value_type), default=frozenset())
+
+
+def dynamic_set(value_type: str | type = "any") -> AttributeSpec:
+    """Declare a dynamic set attribute (changed by :class:`Insert` and :class:`Remove`).
+
+    Args:
+        value_type: Entity type name or built-in type of the members.
+
+    Returns:
+        The attribute declaration (default: empty set).
+    """
+    return AttributeSpec(static=False, is_set=True, value_type=_type_name(value_type), default=frozenset())
+
+
+@dataclass(frozen=True)
+class EntityType:
+    """A declared entity type.
+
+    Attributes:
+        name: Type name.
+        attributes: Attribute declarations by attribute name.
+        is_agent: Whether entities of this type are agents that own action streams.
+    """
+
+    name: str
+    attributes: Mapping[str, AttributeSpec]
+    is_agent: bool = False
+
+    def attribute(self, attribute: str, where: str) -> AttributeSpec:
+        """Look an attribute up, raising a helpful error when it does not exist.
+
+        Args:
+            attribute: Attribute name.
+            where: Where the lookup happens, for the message.
+
+        Returns:
+            The attribute declaration.
+
+        Raises:
+            UndefinedAttributeError: When the type has no such attribute.
+        """
+        try:
+            return self.attributes[attribute]
+        except KeyError:
+            raise UndefinedAttributeError(
+                f"{where}: entity type {self.name!r} has no attribute {attribute!r}"
+                f"{did_you_mean(attribute, self.attributes)}; declared: "
+                f"{', '.join(sorted(self.attributes)) or '(none)'}"
+            ) from None
+
+
+# --------------------------------------------------------------------------------------------
+# Terms
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Attr:
+    """A term naming an attribute path of a fixed entity, e.g. ``Attr("Mission", "locations")``.
+
+    Attributes:
+        entity: Entity name.
+        path: One or more attribute names, followed through entity references.
+    """
+
+    entity: str
+    path: tuple[str, ...]
+
+    def __init__(self, entity: str, *path: str) -> None:
+        if not path:
+            raise DomainError(f"Attr({entity!r}) needs at least one attribute name")
+        object.__setattr__(self, "entity", entity)
+        object.__setattr__(self, "path", tuple(path))
+
+
+@dataclass
+class CompileContext:
+    """What a term, condition or effect is compiled against.
+
+    Attributes:
+        domain: The domain.
+        params: Parameter and variable names with their types (entity type or built-in).
+        owner: Human-readable owner, e.g. ``"method SoloRecon"``, for messages.
+    """
+
+    domain: "Domain"
+    params: dict[str, str]
+    owner: str
+
+
+class CompiledTerm:
+    """A term resolved against a compile context.
+
+    Attributes:
+        evaluate: ``evaluate(view, binding)`` returns the term's value.
+        params: Parameter names the term reads.
+        value_type: Inferred type name, or ``"any"``.
+        root: For attribute paths, ``(kind, name)`` with kind ``"param"`` or ``"entity"``.
+        path: Attribute names of an attribute path (empty for a parameter or literal).
+        spec: The original specification.
+    """
+
+    def __init__(self, spec: Any, context: CompileContext) -> None:
+        self.spec = spec
+        self.path: tuple[str, ...] = ()
+        self.root: tuple[str, str] | None = None
+        self.params: frozenset[str] = frozenset()
+        self.attribute_spec: AttributeSpec | None = None
+        if isinstance(spec, str) and spec.startswith("?"):
+            parts = spec[1:].split(".")
+            name = parts[0]
+            if name not in context.params:
+                raise UndefinedParameterError(
+                    f"{context.owner}: term {spec!r} uses ?{name}, which is not a parameter or "
+                    f"variable{did_you_mean(name, context.params)}; known: "
+                    f"{', '.join('?' + p for p in context.params) or '(none)'}"
+                )
+            self.root = ("param", name)
+            self.path = tuple(parts[1:])
+            self.params = frozenset({name})
+            root_type = context.params[name]
+        elif isinstance(spec, Attr):
+            self.root = ("entity", spec.entity)
+            self.path = spec.path
+            root_type = context.domain.entity_type_of_name_hint(spec.entity)
+        else:
+            self.value_type = _literal_type(spec)
+            value = spec
+            self.evaluate: Callable[[ReadView, Binding], Any] = lambda view, binding: value
+            self.describe: Callable[[Binding], str] = lambda binding: _show(value)
+            return
+        self.value_type = self._check_path(root_type, context)
+        self.evaluate = self._build_evaluator()
+        self.describe = self._build_describer()
+
+    def _check_path(self, root_type: str, context: CompileContext) -> str:
+        current = root_type
+        for index, attribute in enumerate(self.path):
+            if current == "any":
+                return "any"
+            if current in BUILTIN_VALUE_TYPES:
+                raise UndefinedAttributeError(
+                    f"{context.owner}: term {self._text()!r} reads attribute {attribute!r} of a "
+                    f"{current!r} value; only entities have attributes"
+                )
+            entity_type = context.domain.types.get(current)
+            if entity_type is None:
+                raise UndefinedTypeError(
+                    f"{context.owner}: term {self._text()!r} uses unknown entity type {current!r}"
+                    f"{did_you_mean(current, context.domain.types)}"
+                )
+            spec = entity_type.attribute(attribute, f"{context.owner}: term {self._text()!r}")
+            if index < len(self.path) - 1 and spec.is_set:
+                raise AttributeKindError(
+                    f"{context.owner}: term {self._text()!r} follows set attribute {attribute!r} "
+                    f"as if it were one entity; test membership with In(...) instead"
+                )
+            self.attribute_spec = spec
+            current = spec.value_type
+        return current
+
+    def _text(self) -> str:
+        if isinstance(self.spec, Attr):
+            return ".".join((self.spec.entity,) + self.spec.path)
+        return str(self.spec)
+
+    def _build_evaluator(self) -> Callable[[ReadView, Binding], Any]:
+        kind, name = self.root  # type: ignore[misc]
+        path = self.path
+        if kind == "param":
+            if not path:
+                return lambda view, binding: binding[name]
+            if len(path) == 1:
+                attribute = path[0]
+                return lambda view, binding: view.get(binding[name], attribute)
+
+            def evaluate_chain(view: ReadView, binding: Binding) -> Any:
+                value = binding[name]
+                for attribute in path:
+                    value = view.get(value, attribute)
+                return value
+
+            return evaluate_chain
+
+        def evaluate_entity(view: ReadView, binding: Binding) -> Any:
+            value: Any = name
+            for attribute in path:
+                value = view.get(value, attribute)
+            return value
+
+        return evaluate_entity
+
+    def _build_describer(self) -> Callable[[Binding], str]:
+        kind, name = self.root  # type: ignore[misc]
+        suffix = "".join("." + attribute for attribute in self.path)
+        if kind == "param":
+            return lambda binding: f"{binding.get(name, '?' + name)}{suffix}"
+        return lambda binding: f"{name}{suffix}"
+
+    @property
+    def is_attribute_path(self) -> bool:
+        """Whether the term names an attribute (and so may be an effect target)."""
+        return bool(self.path)
+
+    def target(self, view: ReadView, binding: Binding) -> tuple[str, str]:
+        """Resolve an attribute path to ``(entity, attribute)``.
+
+        Args:
+            view: State view used to follow entity references.
+            binding: Parameter values.
+
+        Returns:
+            The entity and attribute the path ends in.
+        """
+        kind, name = self.root  # type: ignore[misc]
+        entity: Any = binding[name] if kind == "param" else name
+        for attribute in self.path[:-1]:
+            entity = view.get(entity, attribute)
+        return entity, self.path[-1]
+
+
+def _literal_type(value: Any) -> str:
+    if isinstance(value, bool):
+        return "bool"
+    if isinstance(value, (int, float)):
+        return "number"
+    if isinstance(value, str):
+        return "str"
+    return "any"
+
+
+def _show(value: Any) -> str:
+    if isinstance(value, frozenset):
+        return "{" + ", ".join(sorted(map(str, value))) + "}"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+# --------------------------------------------------------------------------------------------
+# Conditions
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class CompiledCondition:
+    """A condition ready to evaluate.
+
+    Attributes:
+        holds: ``holds(view, binding)`` tells whether the condition is true.
+        describe: ``describe(binding)`` renders it, e.g. ``"UAVz1.position == TL1"``.
+        explain: ``explain(view, binding)`` renders it with the actual values, for failures.
+        params: Parameters it reads, or ``None`` when unknown (a :class:`Check` without ``uses``).
+    """
+
+    holds: Callable[[ReadView, Binding], bool]
+    describe: Callable[[Binding], str]
+    explain: Callable[[ReadView, Binding], str]
+    params: frozenset[str] | None
+
+
+class Condition:
+    """Base class of conditions (preconditions and goals)."""
+
+    def compile(self, context: CompileContext) -> CompiledCondition:
+        """Resolve the condition's terms.
+
+        Args:
+            context: Parameters and domain to compile against.
+
+        Returns:
+            The compiled condition.
+        """
+        raise NotImplementedError
+
+
+class _Comparison(Condition):
+    symbol = "?"
+    function: Callable[[Any, Any], bool] = staticmethod(operator.eq)
+
+    def __init__(self, left: Any, right: Any) -> None:
+        self.left = left
+        self.right = right
+
+    def compile(self, context: CompileContext) -> CompiledCondition:
+        left = CompiledTerm(self.left, context)
+        right = CompiledTerm(self.right, context)
+        _check_comparable(left, right, self.symbol, context)
+        compare = type(self).function
+        left_eval, right_eval = left.evaluate, right.evaluate
+        symbol = self.symbol
+
+        def holds(view: ReadView, binding: Binding) -> bool:
+            return compare(left_eval(view, binding), right_eval(view, binding))
+
+        def describe(binding: Binding) -> str:
+            return f"{left.describe(binding)} {symbol} {right.describe(binding)}"
+
+        def explain(view: ReadView, binding: Binding) -> str:
+            actual = _safe_value(left_eval, view, binding)
+            text = describe(binding)
+            if left.is_attribute_path:
+                text += f" (is {actual})"
+            return text
+
+        return CompiledCondition(holds, describe, explain, left.params | right.params)
+
+
+def _check_comparable(left: CompiledTerm, right: CompiledTerm, symbol: str, context: CompileContext) -> None:
+    known = {left.value_type, right.value_type} - {"any"}
+    entity_types = {t for t in known if t in context.domain.types}
+    if len(entity_types) == 2:
+        raise DomainError(
+            f"{context.owner}: comparison {left._text()} {symbol} {right._text()} compares "
+            f"entities of different types {sorted(entity_types)}; it can never hold"
+        )
+
+
+def _safe_value(evaluate: Callable[[ReadView, Binding], Any], view: ReadView, binding: Binding) -> str:
+    try:
+        return _show(evaluate(view, binding))
+    except Exception as error:  # noqa: BLE001 - only used to word a failure message
+        return f"<{error}>"
+
+
+class Eq(_Comparison):
+    """``left == right``."""
+
+    symbol = "=="
+    function = staticmethod(operator.eq)
+
+
+class Ne(_Comparison):
+    """``left != right``."""
+
+    symbol = "!="
+    function = staticmethod(operator.ne)
+
+
+class Lt(_Comparison):
+    """``left < right``."""
+
+    symbol = "<"
+    function = staticmethod(operator.lt)
+
+
+class Le(_Comparison):
+    """``left <= right``."""
+
+    symbol = "<="
+    function = staticmethod(operator.le)
+
+
+class Gt(_Comparison):
+    """``left > right``."""
+
+    symbol = ">"
+    function = staticmethod(operator.gt)
+
+
+class Ge(_Comparison):
+    """``left >= right``."""
+
+    symbol = ">="
+    function = staticmethod(operator.ge)
+
+
+class In(Condition):
+    """Membership ``item >> collection`` (HATP's ``>>``): the item is in a set attribute.
+
+    Args:
+        item: Term for the member.
+        collection: Term for the set (usually a set attribute path).
+    """
+
+    negated = False
+
+    def __init__(self, item: Any, collection: Any) -> None:
+        self.item = item
+        self.collection = collection
+
+    def compile(self, context: CompileContext) -> CompiledCondition:
+        item = CompiledTerm(self.item, context)
+        collection = CompiledTerm(self.collection, context)
+        if collection.attribute_spec is not None and not collection.attribute_spec.is_set:
+            raise AttributeKindError(
+                f"{context.owner}: membership test on {collection._text()!r}, which is an atomic "
+                f"attribute; declare it with static_set/dynamic_set or compare with Eq"
+            )
+        item_eval, collection_eval = item.evaluate, collection.evaluate
+        negated = self.negated
+        word = "not in" if negated else "in"
+
+        def holds(view: ReadView, binding: Binding) -> bool:
+            return (item_eval(view, binding) in collection_eval(view, binding)) != negated
+
+        def describe(binding: Binding) -> str:
+            return f"{item.describe(binding)} {word} {collection.describe(binding)}"
+
+        def explain(view: ReadView, binding: Binding) -> str:
+            return describe(binding) + f" (is {_safe_value(collection_eval, view, binding)})"
+
+        return CompiledCondition(holds, describe, explain, item.params | collection.params)
+
+
+class NotIn(In):
+    """Non-membership: the item is not in the set."""
+
+    negated = True
+
+
+class Not(Condition):
+    """Negation of a condition.
+
+    Args:
+        condition: The condition to negate.
+    """
+
+    def __init__(self, condition: Condition) -> None:
+        self.condition = condition
+
+    def compile(self, context: CompileContext) -> CompiledCondition:
+        inner = self.condition.compile(context)
+        inner_holds, inner_describe = inner.holds, inner.describe
+        return CompiledCondition(
+            holds=lambda view, binding: not inner_holds(view, binding),
+            describe=lambda binding: f"not ({inner_describe(binding)})",
+            explain=lambda view, binding: f"not ({inner.explain(view, binding)})",
+            params=inner.params,
+        )
+
+
+class AllOf(Condition):
+    """Conjunction of conditions."""
+
+    joiner = " and "
+    combine: Callable[[Iterable[bool]], bool] = staticmethod(all)
+
+    def __init__(self, *conditions: Condition) -> None:
+        if not conditions:
+            raise DomainError(f"{type(self).__name__}() needs at least one condition")
+        self.conditions = conditions
+
+    def compile(self, context: CompileContext) -> CompiledCondition:
+        parts = [condition.compile(context) for condition in self.conditions]
+        params: frozenset[str] | None = frozenset()
+        for part in parts:
+            params = None if (params is None or part.params is None) else params | part.params
+        combine = type(self).combine
+        joiner = self.joiner
+        return CompiledCondition(
+            holds=lambda view, binding: combine(part.holds(view, binding) for part in parts),
+            describe=lambda binding: "(" + joiner.join(part.describe(binding) for part in parts) + ")",
+            explain=lambda view, binding: "(" + joiner.join(part.explain(view, binding) for part in parts) + ")",
+            params=params,
+        )
+
+
+class AnyOf(AllOf):
+    """Disjunction of conditions."""
+
+    joiner = " or "
+    combine = staticmethod(any)
+
+
+class Check(Condition):
+    """A condition written as a Python function, for what the comparisons cannot say.
+
+    Args:
+        description: Text shown in explanations; ``{name}`` is replaced by the value of
+            parameter ``name``.
+        function: ``function(view, binding) -> bool``. Read the state only through ``view``.
+        uses: Parameters the function reads, so the planner can test it as soon as they are
+            bound; ``None`` (default) tests it after every variable is bound.
+    """
+
+    def __init__(
+        self,
+        description: str,
+        function: Callable[[ReadView, Binding], bool],
+        uses: Iterable[str] | None = None,
+    ) -> None:
+        self.description = description
+        self.function = function
+        self.uses = None if uses is None else frozenset(uses)
+
+    def compile(self, context: CompileContext) -> CompiledCondition:
+        if self.uses is not None:
+            unknown = sorted(self.uses - set(context.params))
+            if unknown:
+                raise UndefinedParameterError(
+                    f"{context.owner}: Check({self.description!r}) uses unknown parameters {unknown}"
+                )
+        function = self.function
+        description = self.description
+
+        def describe(binding: Binding) -> str:
+            try:
+                return description.format(**binding)
+            except (KeyError, IndexError, ValueError):
+                return description
+
+        return CompiledCondition(
+            holds=lambda view, binding: bool(function(view, binding)),
+            describe=describe,
+            explain=lambda view, binding: describe(binding),
+            params=self.uses,
+        )
+
+
+# --------------------------------------------------------------------------------------------
+# Effects
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class CompiledEffect:
+    """An effect ready to apply.
+
+    Attributes:
+        apply: ``apply(writer, binding)`` changes the state.
+        describe: ``describe(binding)`` renders it, e.g. ``"UAVz1.position = TL1"``.
+    """
+
+    apply: Callable[[WriteView, Binding], None]
+    describe: Callable[[Binding], str]
+
+
+class Effect:
+    """Base class of effects."""
+
+    def compile(self, context: CompileContext) -> CompiledEffect:
+        """Resolve the effect's terms and check that its target may be written.
+
+        Args:
+            context: Parameters and domain to compile against.
+
+        Returns:
+            The compiled effect.
+        """
+        raise NotImplementedError
+
+
+class _TargetEffect(Effect):
+    needs_set: bool = False
+    symbol = "="
+
+    def __init__(self, target: Any, value: Any) -> None:
+        self.target = target
+        self.value = value
+
+    def _compile_target(self, context: CompileContext) -> CompiledTerm:
+        target = CompiledTerm(self.target, context)
+        if not target.is_attribute_path:
+            raise DomainError(
+                f"{context.owner}: effect target {self.target!r} is not an attribute; write "
+                f"'?param.attribute' or Attr(entity, attribute)"
+            )
+        spec = target.attribute_spec
+        if spec is not None:
+            if spec.static:
+                raise StaticAttributeWriteError(
+                    f"{context.owner}: effect writes {target._text()!r}, a static attribute; "
+                    f"static attributes are set once in the problem. Declare it with dynamic() "
+                    f"or dynamic_set() if actions must change it"
+                )
+            if spec.is_set != self.needs_set:
+                wanted = "a set attribute (Insert/Remove)" if spec.is_set else "an atomic attribute"
+                raise AttributeKindError(
+                    f"{context.owner}: {type(self).__name__} on {target._text()!r}, which is "
+                    f"{wanted}; use "
+                    + ("Insert/Remove" if spec.is_set else "Assign/Increase/Decrease")
+                )
+        return target
+
+    def compile(self, context: CompileContext) -> CompiledEffect:
+        target = self._compile_target(context)
+        value = CompiledTerm(self.value, context)
+        target_of, value_of = target.target, value.evaluate
+        write = self._writer()
+        symbol = self.symbol
+
+        def apply(writer: WriteView, binding: Binding) -> None:
+            entity, attribute = target_of(writer, binding)
+            write(writer, entity, attribute, value_of(writer, binding))
+
+        return CompiledEffect(
+            apply=apply,
+            describe=lambda binding: f"{target.describe(binding)} {symbol} {value.describe(binding)}",
+        )
+
+    def _writer(self) -> Callable[[WriteView, str, str, Any], None]:
+        raise NotImplementedError
+
+
+class Assign(_TargetEffect):
+    """Assign an atomic dynamic attribute: ``target = value``."""
+
+    def _writer(self) -> Callable[[WriteView, str, str, Any], None]:
+        return lambda writer, entity, attribute, value: writer.set(entity, attribute, value)
+
+
+class Increase(_TargetEffect):
+    """Add to a numeric dynamic attribute: ``target += amount``."""
+
+    symbol = "+="
+
+    def _writer(self) -> Callable[[WriteView, str, str, Any], None]:
+        def write(writer: WriteView, entity: str, attribute: str, amount: Any) -> None:
+            writer.set(entity, attribute, writer.get(entity, attribute) + amount)
+
+        return write
+
+
+class Decrease(_TargetEffect):
+    """Subtract from a numeric dynamic attribute: ``target -= amount``."""
+
+    symbol = "-="
+
+    def _writer(self) -> Callable[[WriteView, str, str, Any], None]:
+        def write(writer: WriteView, entity: str, attribute: str, amount: Any) -> None:
+            writer.set(entity, attribute, writer.get(entity, attribute) - amount)
+
+        return write
+
+
+class Insert(_TargetEffect):
+    """Insert into a set dynamic attribute: ``target <<= item`` (HATP's ``<<=``)."""
+
+    needs_set = True
+    symbol = "<<="
+
+    def _writer(self) -> Callable[[WriteView, str, str, Any], None]:
+        return lambda writer, entity, attribute, item: writer.insert(entity, attribute, item)
+
+
+class Remove(_TargetEffect):
+    """Remove from a set dynamic attribute."""
+
+    needs_set = True
+    symbol = "-= {}"
+
+    def _writer(self) -> Callable[[WriteView, str, str, Any], None]:
+        return lambda writer, entity, attribute, item: writer.remove(entity, attribute, item)
+
+
+class Update(Effect):
+    """An effect written as a Python function, for what the others cannot say.
+
+    Args:
+        description: Text shown in explanations (``{name}`` is replaced by parameter values).
+        function: ``function(writer, binding)``; write only through ``writer.set/insert/remove``
+            (writing a static attribute raises :class:`StaticAttributeWriteError`).
+    """
+
+    def __init__(self, description: str, function: Callable[[WriteView, Binding], None]) -> None:
+        self.description = description
+        self.function = function
+
+    def compile(self, context: CompileContext) -> CompiledEffect:
+        description = self.description
+
+        def describe(binding: Binding) -> str:
+            try:
+                return description.format(**binding)
+            except (KeyError, IndexError, ValueError):
+                return description
+
+        return CompiledEffect(apply=self.function, describe=describe)
+
+
+# --------------------------------------------------------------------------------------------
+# Interdependence (IA) annotations
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class IAUse:
+    """Ties a method or action to a subtask of the interdependence-analysis table.
+
+    The planner then only binds a performer the table allows (green alone; green or yellow
+    when supported) and supporters it allows (orange or green as supporter), and prunes the
+    decomposition otherwise.
+
+    Attributes:
+        subtask: Subtask name in the IA table.
+        performer: Term (``"?x"``) for the performing agent.
+        supporters: Terms for the supporting agents; empty for a lone performer.
+    """
+
+    subtask: str
+    performer: str
+    supporters: tuple[str, ...] = ()
+
+
+# --------------------------------------------------------------------------------------------
+# Tasks, actions, methods
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Task:
+    """Declaration of a compound task (refined by methods).
+
+    Attributes:
+        name: Task name.
+        params: Parameter names and types, in call order.
+        lower_bound: Optional admissible bound on the cost of achieving the task, a number or
+            ``lower_bound(view, binding)``; it must not exceed the cost of achieving the task
+            from the state where the task instance is created or any later one. Used to prune
+            the search; ``None`` means 0.
+        description: Free text for documentation.
+    """
+
+    name: str
+    params: dict[str, str] = field(default_factory=dict)
+    lower_bound: NumberOrFunction | None = None
+    description: str = ""
+
+
+@dataclass
+class Action:
+    """An atomic task.
+
+    Attributes:
+        name: Action name.
+        params: Parameter names and types, in call order.
+        agents: Parameters whose agents execute the action (one stream each; several make a
+            joint action).
+        preconditions: Conditions that must hold when the action starts.
+        effects: Changes applied when it ends.
+        cost: Cost, a number or ``cost(view, binding)``.
+        duration: Duration in time steps, a number or ``duration(view, binding)``.
+        min_cost: Admissible lower bound on the cost for any state, a number or
+            ``min_cost(view, binding)`` (the view only guarantees static attributes); defaults
+            to ``cost`` when that is a number, else 0.
+        ia: Optional IA-table subtask this action performs.
+        description: Free text for documentation.
+    """
+
+    name: str
+    params: dict[str, str]
+    agents: tuple[str, ...]
+    preconditions: list[Condition] = field(default_factory=list)
+    effects: list[Effect] = field(default_factory=list)
+    cost: NumberOrFunction = 1.0
+    duration: NumberOrFunction = 1.0
+    min_cost: NumberOrFunction | None = None
+    ia: IAUse | None = None
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Among:
+    """A method variable chosen among the members of a set-valued term.
+
+    Attributes:
+        collection: Term for the set, e.g. ``"?f.members"``.
+        value_type: Type of the members (for checking terms that use the variable).
+    """
+
+    collection: Any
+    value_type: str = "any"
+
+
+@dataclass(frozen=True)
+class Subtask:
+    """One subtask of a method.
+
+    Attributes:
+        id: Subtask id, unique in the method; ordering refers to it.
+        task: Name of the action or compound task.
+        args: Argument terms.
+        after: Ids of subtasks that must be complete before this one starts.
+    """
+
+    id: int
+    task: str
+    args: tuple[Any, ...] = ()
+    after: tuple[int, ...] = ()
+
+    def __init__(self, id: int, task: str, *args: Any, after: Iterable[int] = ()) -> None:  # noqa: A002
+        object.__setattr__(self, "id", id)
+        object.__setattr__(self, "task", task)
+        object.__setattr__(self, "args", tuple(args))
+        object.__setattr__(self, "after", tuple(after))
+
+
+@dataclass(frozen=True)
+class ForEach:
+    """A subtask repeated for every member of a collection (HATP's FORALL).
+
+    Attributes:
+        id: Subtask id; a subtask ``after`` this id waits for every repetition.
+        var: Name of the loop variable (without ``?``).
+        over: Entity type name (all entities of it) or a set-valued term.
+        task: Name of the action or compound task to repeat.
+        args: Argument terms; they may use ``?var``.
+        where: Conditions a member must satisfy (tested when the method is applied).
+        sequential: Repetitions one after another (``True``) or in parallel (``False``).
+        after: Ids of subtasks that must be complete before the repetitions start.
+    """
+
+    id: int
+    var: str
+    over: Any
+    task: str
+    args: tuple[Any, ...] = ()
+    where: tuple[Condition, ...] = ()
+    sequential: bool = False
+    after: tuple[int, ...] = ()
+
+
+@dataclass
+class Method:
+    """A way of refining a compound task.
+
+    Attributes:
+        name: Method name (unique in the domain).
+        task: Name of the compound task it refines; its parameters are the task's.
+        goal: Termination condition over the task parameters; when every goal condition of a
+            method of the task holds, the task is achieved and decomposes to nothing. Empty
+            means the method never terminates early.
+        preconditions: Conditions for applying the method (may use variables).
+        variables: Free variables the planner chooses, with an entity type name or
+            :class:`Among` (a set to choose from). Bound in declaration order.
+        subtasks: :class:`Subtask` and :class:`ForEach` items.
+        ordered: Shorthand: each subtask after the previous one (a fully ordered method).
+        ia: IA-table subtasks this method's variables perform or support.
+        description: Free text for documentation.
+    """
+
+    name: str
+    task: str
+    goal: list[Condition] = field(default_factory=list)
+    preconditions: list[Condition] = field(default_factory=list)
+    variables: dict[str, str | Among] = field(default_factory=dict)
+    subtasks: list[Subtask | ForEach] = field(default_factory=list)
+    ordered: bool = False
+    ia: list[IAUse] = field(default_factory=list)
+    description: str = ""
+
+
+# --------------------------------------------------------------------------------------------
+# Compiled forms
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class CompiledIAUse:
+    """An IA annotation resolved to variable/parameter names.
+
+    Attributes:
+        subtask: IA subtask name.
+        performer: Parameter or variable name of the performer.
+        supporters: Parameter or variable names of the supporters.
+        stage: Index of the last variable it needs (``-1``: only task parameters).
+    """
+
+    subtask: str
+    performer: str
+    supporters: tuple[str, ...]
+    stage: int
+
+
+@dataclass
+class CompiledAction:
+    """An action ready for the search."""
+
+    name: str
+    params: tuple[str, ...]
+    param_types: tuple[str, ...]
+    agents: tuple[str, ...]
+    agent_indices: tuple[int, ...]
+    preconditions: list[CompiledCondition]
+    effects: list[CompiledEffect]
+    cost: Callable[[ReadView, Binding], float]
+    duration: Callable[[ReadView, Binding], float]
+    min_cost: Callable[[ReadView, Binding], float]
+    ia: CompiledIAUse | None
+    source: Action
+
+
+@dataclass
+class SubtaskTemplate:
+    """One subtask (or ForEach) of a compiled method, in topological order.
+
+    Attributes:
+        id: Subtask id.
+        task: Action or task name.
+        args: Compiled argument terms.
+        after: Ids it waits for.
+        foreach: For a ForEach: ``(var, over, where, sequential)``; ``over`` is an entity type
+            name (str) or a compiled term.
+    """
+
+    id: int
+    task: str
+    args: list[CompiledTerm]
+    after: tuple[int, ...]
+    foreach: tuple[str, Any, list[CompiledCondition], bool] | None = None
+
+
+@dataclass
+class CompiledMethod:
+    """A method ready for the search."""
+
+    name: str
+    task: str
+    goal: list[CompiledCondition]
+    variables: list[tuple[str, str | CompiledTerm]]
+    stage_conditions: list[list[CompiledCondition]]
+    stage_ia: list[list[CompiledIAUse]]
+    subtasks: list[SubtaskTemplate]
+    agent_params: tuple[str, ...]
+    source: Method
+
+
+@dataclass
+class CompiledTask:
+    """A compound task ready for the search."""
+
+    name: str
+    params: tuple[str, ...]
+    param_types: tuple[str, ...]
+    methods: list[CompiledMethod]
+    lower_bound: Callable[[ReadView, Binding], float]
+    source: Task
+
+
+def _as_function(value: NumberOrFunction | None, default: float, what: str) -> Callable[[ReadView, Binding], float]:
+    if value is None:
+        return lambda view, binding: default
+    if callable(value):
+        return value
+    if isinstance(value, (int, float)):
+        number = float(value)
+        return lambda view, binding: number
+    raise DomainError(f"{what} must be a number or a function (view, binding) -> number, got {value!r}")
+
+
+# --------------------------------------------------------------------------------------------
+# Domain
+# --------------------------------------------------------------------------------------------
+
+
+class Domain:
+    """A planning domain: entity types, compound tasks, methods and actions.
+
+    Args:
+        name: Domain name.
+    """
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.types: dict[str, EntityType] = {}
+        self.tasks: dict[str, Task] = {}
+        self.actions: dict[str, Action] = {}
+        self.methods: list[Method] = []
+        self._compiled: CompiledDomain | None = None
+        self._entity_type_hints: dict[str, str] = {}
+
+    def entity_type(self, name: str, *, agent: bool = False, **attributes: AttributeSpec) -> EntityType:
+        """Declare an entity type.
+
+        Args:
+            name: Type name.
+            agent: Whether its entities are agents that own action streams.
+            **attributes: Attribute declarations made with :func:`static`, :func:`dynamic`,
+                :func:`static_set` or :func:`dynamic_set`.
+
+        Returns:
+            The entity type.
+
+        Raises:
+            DomainError: If the type exists already or an attribute is not an AttributeSpec.
+        """
+        if name in self.types:
+            raise DomainError(f"entity type {name!r} is declared twice in domain {self.name!r}")
+        if name in BUILTIN_VALUE_TYPES:
+            raise DomainError(f"entity type name {name!r} is reserved for a built-in value type")
+        named: dict[str, AttributeSpec] = {}
+        for attribute, spec in attributes.items():
+            if not isinstance(spec, AttributeSpec):
+                raise DomainError(
+                    f"attribute {name}.{attribute} must be declared with static(), dynamic(), "
+                    f"static_set() or dynamic_set(), got {spec!r}"
+                )
+            named[attribute] = AttributeSpec(spec.static, spec.is_set, spec.value_type, spec.default, attribute)
+        entity_type = EntityType(name, named, agent)
+        self.types[name] = entity_type
+        self._compiled = None
+        return entity_type
+
+    def add(self, *items: Task | Action | Method) -> None:
+        """Add compound tasks, actions and methods.
+
+        Args:
+            *items: :class:`Task`, :class:`Action` or :class:`Method` objects.
+
+        Raises:
+            DomainError: On a duplicate name or an unknown kind of item.
+        """
+        for item in items:
+            if isinstance(item, Task):
+                if item.name in self.tasks or item.name in self.actions:
+                    raise DomainError(f"task name {item.name!r} is used twice in domain {self.name!r}")
+                self.tasks[item.name] = item
+            elif isinstance(item, Action):
+                if item.name in self.actions or item.name in self.tasks:
+                    raise DomainError(f"action name {item.name!r} is used twice in domain {self.name!r}")
+                self.actions[item.name] = item
+            elif isinstance(item, Method):
+                if any(method.name == item.name for method in self.methods):
+                    raise DomainError(f"method name {item.name!r} is used twice in domain {self.name!r}")
+                self.methods.append(item)
+            else:
+                raise DomainError(f"Domain.add takes Task, Action or Method objects, got {item!r}")
+        self._compiled = None
+
+    def hint_entity_type(self, entity: str, type_name: str) -> None:
+        """Tell the compiler the type of a fixed entity used in :class:`Attr` terms.
+
+        Args:
+            entity: Entity name.
+            type_name: Its type.
+        """
+        self._entity_type_hints[entity] = type_name
+        self._compiled = None
+
+    def entity_type_of_name_hint(self, entity: str) -> str:
+        """Return the hinted type of a fixed entity, or ``"any"`` (checked at run time).
+
+        Args:
+            entity: Entity name.
+
+        Returns:
+            The type name.
+        """
+        return self._entity_type_hints.get(entity, "any")
+
+    def compile(self) -> "CompiledDomain":
+        """Check the whole domain and prepare it for search (cached until the domain changes).
+
+        Returns:
+            The compiled domain.
+
+        Raises:
+            DomainError: For undefined types, tasks, parameters or attributes, writes to static
+                attributes, cyclic orderings and tasks without methods.
+        """
+        if self._compiled is None:
+            self._compiled = CompiledDomain(self)
+        return self._compiled
+
+    def check_value_type(self, type_name: str, where: str) -> None:
+        """Raise when a type name is neither built-in nor a declared entity type.
+
+        Args:
+            type_name: The type name.
+            where: Where it is used, for the message.
+
+        Raises:
+            UndefinedTypeError: When the type is unknown.
+        """
+        if type_name not in BUILTIN_VALUE_TYPES and type_name not in self.types:
+            raise UndefinedTypeError(
+                f"{where}: unknown type {type_name!r}{did_you_mean(type_name, list(self.types) + list(BUILTIN_VALUE_TYPES))}; "
+                f"declare it with Domain.entity_type or use one of {sorted(BUILTIN_VALUE_TYPES)}"
+            )
+
+
+class CompiledDomain:
+    """A checked domain, with compiled actions and tasks.
+
+    Args:
+        domain: The domain to compile.
+    """
+
+    def __init__(self, domain: Domain) -> None:
+        self.domain = domain
+        self.types = domain.types
+        for entity_type in domain.types.values():
+            for spec in entity_type.attributes.values():
+                domain.check_value_type(spec.value_type, f"attribute {entity_type.name}.{spec.name}")
+        self.actions: dict[str, CompiledAction] = {
+            name: self._compile_action(action) for name, action in domain.actions.items()
+        }
+        self.tasks: dict[str, CompiledTask] = {}
+        for name, task in domain.tasks.items():
+            for param, type_name in task.params.items():
+                domain.check_value_type(type_name, f"task {name} parameter ?{param}")
+            self.tasks[name] = CompiledTask(
+                name=name,
+                params=tuple(task.params),
+                param_types=tuple(task.params.values()),
+                methods=[],
+                lower_bound=_as_function(task.lower_bound, 0.0, f"task {name} lower_bound"),
+                source=task,
+            )
+        for method in domain.methods:
+            if method.task not in self.tasks:
+                hint = did_you_mean(method.task, list(self.tasks) + list(self.actions))
+                raise UndefinedTaskError(
+                    f"method {method.name} refines {method.task!r}, which is not a declared "
+                    f"compound task{hint}; declare it with Task({method.task!r}, params=...)"
+                )
+            self.tasks[method.task].methods.append(self._compile_method(method))
+        for name, task in self.tasks.items():
+            if not task.methods:
+                raise UndefinedTaskError(
+                    f"compound task {name!r} has no method, so it can never be decomposed; add "
+                    f"Method(name=..., task={name!r}, ...) or turn it into an Action"
+                )
+
+    # -- actions ---------------------------------------------------------------------------
+
+    def _compile_action(self, action: Action) -> CompiledAction:
+        owner = f"action {action.name}"
+        for param, type_name in action.params.items():
+            self.domain.check_value_type(type_name, f"{owner} parameter ?{param}")
+        if not action.agents:
+            raise DomainError(f"{owner} has no agents; name the parameter(s) that execute it in agents=(...)")
+        agent_indices = []
+        params = tuple(action.params)
+        for agent in action.agents:
+            if agent not in action.params:
+                raise UndefinedParameterError(
+                    f"{owner}: agent {agent!r} is not a parameter{did_you_mean(agent, params)}"
+                )
+            agent_type = self.types.get(action.params[agent])
+            if agent_type is None or not agent_type.is_agent:
+                raise DomainError(
+                    f"{owner}: agent parameter ?{agent} has type {action.params[agent]!r}, which is "
+                    f"not an agent type; declare it with Domain.entity_type(..., agent=True)"
+                )
+            agent_indices.append(params.index(agent))
+        context = CompileContext(self.domain, dict(action.params), owner)
+        cost = _as_function(action.cost, 1.0, f"{owner} cost")
+        if action.min_cost is not None:
+            min_cost = _as_function(action.min_cost, 0.0, f"{owner} min_cost")
+        elif isinstance(action.cost, (int, float)):
+            min_cost = _as_function(action.cost, 0.0, f"{owner} min_cost")
+        else:
+            min_cost = _as_function(0.0, 0.0, f"{owner} min_cost")
+        return CompiledAction(
+            name=action.name,
+            params=params,
+            param_types=tuple(action.params.values()),
+            agents=tuple(action.agents),
+            agent_indices=tuple(agent_indices),
+            preconditions=[condition.compile(context) for condition in action.preconditions],
+            effects=[effect.compile(context) for effect in action.effects],
+            cost=cost,
+            duration=_as_function(action.duration, 1.0, f"{owner} duration"),
+            min_cost=min_cost,
+            ia=self._compile_ia(action.ia, context, []) if action.ia else None,
+            source=action,
+        )
+
+    # -- methods ---------------------------------------------------------------------------
+
+    def _compile_method(self, method: Method) -> CompiledMethod:
+        owner = f"method {method.name}"
+        task = self.tasks[method.task]
+        params: dict[str, str] = dict(zip(task.params, task.param_types))
+        goal_context = CompileContext(self.domain, dict(params), owner + " goal")
+        goal = [condition.compile(goal_context) for condition in method.goal]
+        variables: list[tuple[str, str | CompiledTerm]] = []
+        for name, domain_spec in method.variables.items():
+            if name in params:
+                raise DomainError(f"{owner}: variable ?{name} has the name of a task parameter")
+            if isinstance(domain_spec, Among):
+                term = CompiledTerm(domain_spec.collection, CompileContext(self.domain, dict(params), owner))
+                if term.attribute_spec is not None and not term.attribute_spec.is_set:
+                    raise AttributeKindError(
+                        f"{owner}: variable ?{name} is chosen Among({domain_spec.collection!r}), "
+                        f"which is not a set attribute"
+                    )
+                member_type = domain_spec.value_type
+                if member_type == "any" and term.attribute_spec is not None:
+                    member_type = term.attribute_spec.value_type
+                self.domain.check_value_type(member_type, f"{owner} variable ?{name}")
+                variables.append((name, term))
+                params[name] = member_type
+            else:
+                self.domain.check_value_type(domain_spec, f"{owner} variable ?{name}")
+                if domain_spec not in self.types:
+                    raise DomainError(
+                        f"{owner}: variable ?{name} has built-in type {domain_spec!r}; free variables "
+                        f"must range over an entity type or Among(a set)"
+                    )
+                variables.append((name, domain_spec))
+                params[name] = domain_spec
+        context = CompileContext(self.domain, params, owner)
+        stage_of = {name: index for index, (name, _) in enumerate(variables)}
+        stage_conditions: list[list[CompiledCondition]] = [[] for _ in range(len(variables) + 1)]
+        for condition in method.preconditions:
+            compiled = condition.compile(context)
+            stage = self._stage(compiled.params, stage_of, len(variables))
+            stage_conditions[stage + 1].append(compiled)
+        stage_ia: list[list[CompiledIAUse]] = [[] for _ in range(len(variables) + 1)]
+        for use in method.ia:
+            compiled_use = self._compile_ia(use, context, [name for name, _ in variables])
+            stage_ia[compiled_use.stage + 1].append(compiled_use)
+        templates = self._compile_subtasks(method, context)
+        agent_params = tuple(name for name, type_name in params.items() if type_name in self.types and self.types[type_name].is_agent)
+        return CompiledMethod(
+            name=method.name,
+            task=method.task,
+            goal=goal,
+            variables=variables,
+            stage_conditions=stage_conditions,
+            stage_ia=stage_ia,
+            subtasks=templates,
+            agent_params=agent_params,
+            source=method,
+        )
+
+    @staticmethod
+    def _stage(params: frozenset[str] | None, stage_of: dict[str, int], n_variables: int) -> int:
+        if params is None:
+            return n_variables - 1
+        stages = [stage_of[name] for name in params if name in stage_of]
+        return max(stages) if stages else -1
+
+    def _compile_ia(self, use: IAUse, context: CompileContext, variables: list[str]) -> CompiledIAUse:
+        names = []
+        for term in (use.performer,) + tuple(use.supporters):
+            if not (isinstance(term, str) and term.startswith("?") and "." not in term):
+                raise DomainError(f"{context.owner}: IA performer/supporter must be '?name', got {term!r}")
+            name = term[1:]
+            if name not in context.params:
+                raise UndefinedParameterError(
+                    f"{context.owner}: IA term {term!r} is not a parameter or variable"
+                    f"{did_you_mean(name, context.params)}"
+                )
+            names.append(name)
+        stage = max((variables.index(name) for name in names if name in variables), default=-1)
+        return CompiledIAUse(use.subtask, names[0], tuple(names[1:]), stage)
+
+    def _compile_subtasks(self, method: Method, context: CompileContext) -> list[SubtaskTemplate]:
+        owner = f"method {method.name}"
+        items = list(method.subtasks)
+        ids = [item.id for item in items]
+        duplicates = sorted({i for i in ids if ids.count(i) > 1})
+        if duplicates:
+            raise DomainError(f"{owner}: subtask ids {duplicates} are used more than once")
+        predecessors: dict[int, list[int]] = {}
+        for position, item in enumerate(items):
+            after = list(item.after)
+            if method.ordered and position > 0:
+                after.append(items[position - 1].id)
+            for pred in after:
+                if pred not in ids:
+                    raise DomainError(
+                        f"{owner}: subtask {item.id} is ordered after {pred}, which is not a subtask "
+                        f"id; ids are {ids}"
+                    )
+                if pred == item.id:
+                    raise CyclicOrderingError(f"{owner}: subtask {item.id} is ordered after itself")
+            predecessors[item.id] = sorted(set(after), key=ids.index)
+        order = _topological_order(ids, predecessors, owner)
+        by_id = {item.id: item for item in items}
+        templates = []
+        for item_id in order:
+            item = by_id[item_id]
+            if isinstance(item, ForEach):
+                templates.append(self._compile_foreach(item, context, predecessors[item_id], owner))
+            elif isinstance(item, Subtask):
+                args = self._compile_call(item.task, item.args, context, f"{owner} subtask {item.id}")
+                templates.append(SubtaskTemplate(item.id, item.task, args, tuple(predecessors[item_id])))
+            else:
+                raise DomainError(f"{owner}: subtasks must be Subtask or ForEach, got {item!r}")
+        return templates
+
+    def _compile_foreach(
+        self, item: ForEach, context: CompileContext, after: list[int], owner: str
+    ) -> SubtaskTemplate:
+        where = f"{owner} ForEach {item.id}"
+        if item.var in context.params:
+            raise DomainError(f"{where}: loop variable ?{item.var} shadows a parameter or variable")
+        if isinstance(item.over, str) and not item.over.startswith("?"):
+            if item.over not in self.types:
+                raise UndefinedTypeError(
+                    f"{where}: 'over' must be an entity type or a set term, {item.over!r} is neither"
+                    f"{did_you_mean(item.over, self.types)}"
+                )
+            over: Any = item.over
+            member_type = item.over
+        else:
+            over = CompiledTerm(item.over, context)
+            if over.attribute_spec is not None and not over.attribute_spec.is_set:
+                raise AttributeKindError(f"{where}: 'over' term {item.over!r} is not a set attribute")
+            member_type = over.attribute_spec.value_type if over.attribute_spec else "any"
+        inner = CompileContext(self.domain, {**context.params, item.var: member_type}, where)
+        conditions = [condition.compile(inner) for condition in item.where]
+        args = self._compile_call(item.task, item.args, inner, where)
+        return SubtaskTemplate(item.id, item.task, args, tuple(after), (item.var, over, conditions, item.sequential))
+
+    def _compile_call(self, name: str, args: Sequence[Any], context: CompileContext, where: str) -> list[CompiledTerm]:
+        if name in self.domain.actions:
+            expected = list(self.domain.actions[name].params.items())
+        elif name in self.domain.tasks:
+            expected = list(self.domain.tasks[name].params.items())
+        else:
+            raise UndefinedTaskError(
+                f"{where} calls {name!r}, which is neither an action nor a compound task"
+                f"{did_you_mean(name, list(self.domain.actions) + list(self.domain.tasks))}"
+            )
+        if len(args) != len(expected):
+            raise ArityError(
+                f"{where} calls {name} with {len(args)} argument(s); it takes {len(expected)}: "
+                + ", ".join(f"?{p}: {t}" for p, t in expected)
+            )
+        compiled = [CompiledTerm(arg, context) for arg in args]
+        for term, (param, type_name) in zip(compiled, expected):
+            if (
+                term.value_type in self.types
+                and type_name in self.types
+                and term.value_type != type_name
+            ):
+                raise DomainError(
+                    f"{where} passes {term._text()!r} of type {term.value_type} to {name} parameter "
+                    f"?{param}, which expects {type_name}"
+                )
+        return compiled
+
+    def is_action(self, name: str) -> bool:
+        """Whether ``name`` is an action (else a compound task).
+
+        Args:
+            name: Task name.
+
+        Returns:
+            ``True`` for an action.
+        """
+        return name in self.actions
+
+
+def _topological_order(ids: list[int], predecessors: dict[int, list[int]], owner: str) -> list[int]:
+    """Order subtask ids so each comes after its predecessors, stable by declaration order.
+
+    Args:
+        ids: Subtask ids in declaration order.
+        predecessors: Ids each subtask waits for.
+        owner: For the error message.
+
+    Returns:
+        The ids in topological order.
+
+    Raises:
+        CyclicOrderingError: Naming a cycle when the ordering has one.
+    """
+    placed: list[int] = []
+    remaining = list(ids)
+    while remaining:
+        for item in remaining:
+            if all(pred in placed for pred in predecessors[item]):
+                placed.append(item)
+                remaining.remove(item)
+                break
+        else:
+            cycle = _find_cycle(remaining, predecessors)
+            raise CyclicOrderingError(
+                f"{owner}: subtask ordering has a cycle: "
+                + " after ".join(str(i) for i in cycle)
+                + "; remove one of these 'after' constraints"
+            )
+    return placed
+
+
+def _find_cycle(nodes: list[int], predecessors: dict[int, list[int]]) -> list[int]:
+    start = nodes[0]
+    path = [start]
+    seen = {start: 0}
+    current = start
+    while True:
+        current = next(pred for pred in predecessors[current] if pred in nodes)
+        if current in seen:
+            return path[seen[current]:] + [current]
+        seen[current] = len(path)
+        path.append(current)
