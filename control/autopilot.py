@@ -8,6 +8,9 @@ never surfaces. Per aircraft (book frame: roll > 0 right wing down, pitch > 0 no
   pitch_c  = pitch*(V_c) + kp e_h + ki int e_h - kd climb_rate          altitude hold
   throttle = dt*(V_c) + kp (V_c - V) + ki int(V_c - V)                   airspeed hold
   (x*(V_c): the level trim at the speed setpoint, as feedforward)
+
+Protections: the bank is limited so the turn keeps a 1.2 margin on the stall speed at the
+current airspeed, and an angle-of-attack limiter pushes the nose down past alpha_limit.
   rudder   = kb beta + ki int beta + kr (r - r_turn)                     yaw damper + coordination
              with r_turn = (g / V) sin(roll) cos(pitch), the yaw rate of a coordinated turn
 
@@ -257,9 +260,15 @@ class Autopilot:
         sat_p = pitch_c != pitch_raw
         self._alt_int = np.where(in_zone, integrate(self._alt_int, alt_error, sat_p, 1.0),
                                  self._alt_int)
-        elevator, _ = saturate(self._feedforward("elevator", self.speed_setpoint)
-                               + g["pitch_kp"] * (pitch_c - m.pitch)
-                               - g["pitch_kd"] * m.q, 1)
+        # angle-of-attack limiter: past alpha_limit the pitch loop may not ask for more nose-up
+        # (in a steep bank, pitching up mostly raises alpha) and the excess pushes the nose
+        # down at twice the pitch gain; sign(kp) is the nose-up direction of the elevator
+        excess = np.maximum(m.alpha - g["alpha_limit"], 0.0)
+        pitch_term = g["pitch_kp"] * (pitch_c - m.pitch)
+        nose_up = pitch_term * np.sign(g["pitch_kp"]) > 0
+        pitch_term = np.where((excess > 0) & nose_up, 0.0, pitch_term)
+        elevator, _ = saturate(self._feedforward("elevator", self.speed_setpoint) + pitch_term
+                               - g["pitch_kd"] * m.q - 2.0 * g["pitch_kp"] * excess, 1)
 
         # airspeed -> throttle: trim feedforward + P is a first-order loop; a slow integrator
         speed_error = self.speed_setpoint - m.airspeed

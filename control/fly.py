@@ -163,3 +163,61 @@ def step_metrics(t: np.ndarray, signal: np.ndarray, t_step: float, start: float,
     return StepMetrics(rise_time=first(0.9) - first(0.1), settling_time=settle,
                        overshoot=float(max(0.0, 100 * (progress.max() - 1))),
                        steady_error=float(np.mean(tail) - target))
+
+
+def report(log: FlightLog, schedule: Sequence[Setpoint], start_altitude: float) -> str:
+    """Step-response figures of a flight: one line per channel the schedule stepped (for a
+    single-step schedule), then sideslip and clipping."""
+    lines = []
+    if len(schedule) == 1:
+        s = schedule[0]
+        steps = (("roll", "deg", np.degrees(log.roll), 0.0, math.degrees(s.roll)),
+                 ("speed", "m/s", log.airspeed, float(log.airspeed[0]), s.speed),
+                 ("altitude", "m", log.z, start_altitude, s.altitude))
+        for name, unit, signal, start, target in steps:
+            commanded = {"roll": log.roll_setpoint, "speed": log.speed_setpoint,
+                         "altitude": log.altitude_setpoint}[name][-1]
+            target = math.degrees(commanded) if name == "roll" else float(commanded)
+            if abs(target - start) < 1e-9:
+                continue
+            m = step_metrics(log.t, signal, s.time, start, target)
+            lines.append(f"{name:8} {start:8.2f} -> {target:8.2f} {unit:4} rise {m.rise_time:6.2f} s"
+                         f"  settling(5%) {m.settling_time:6.2f} s  overshoot {m.overshoot:5.1f} %"
+                         f"  steady error {m.steady_error:+.3f} {unit}")
+    lines.append(f"sideslip max {np.degrees(np.abs(log.beta)).max():.2f} deg, "
+                 f"altitude error max {np.abs(log.z - log.altitude_setpoint).max():.2f} m, "
+                 f"setpoints clipped {log.clipped}")
+    return "\n".join(lines)
+
+
+def plot(log: FlightLog, path: str | Path, title: str = "") -> None:
+    """Roll, airspeed and altitude against their setpoints; surfaces, throttle, sideslip."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hut_mj.outputs import save_figure
+
+    fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+    pairs = ((axes[0], np.degrees(log.roll), np.degrees(log.roll_setpoint), "roll (deg)"),
+             (axes[1], log.airspeed, log.speed_setpoint, "airspeed (m/s)"),
+             (axes[2], log.z, log.altitude_setpoint, "altitude (m)"))
+    for ax, value, setpoint, label in pairs:
+        ax.plot(log.t, value, label="flown")
+        ax.plot(log.t, setpoint, "--", label="setpoint")
+        ax.set_ylabel(label)
+        ax.legend(loc="best")
+        ax.grid(alpha=0.3)
+    ax = axes[3]
+    for name in ("aileron", "elevator", "rudder"):
+        ax.plot(log.t, np.degrees(getattr(log, name)), label=f"{name} (deg)")
+    ax.plot(log.t, np.degrees(log.beta), label="sideslip (deg)")
+    ax.plot(log.t, 10 * log.throttle, label="throttle x10")
+    ax.set_xlabel("time (s)")
+    ax.legend(loc="best", ncol=3, fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.suptitle(f"{title} under the autopilot")
+    fig.tight_layout()
+    save_figure(fig, path, dpi=100)
+    plt.close(fig)

@@ -49,7 +49,7 @@ class LoopDesign:
     speed_integral: float      # integrator pole as a fraction of speed_bandwidth
     dutch_roll_frequency: float  # omega of the augmented dutch roll, x the natural one
     dutch_roll_damping: float
-    roll_integral: float       # ki of roll as a fraction of kp (per second)
+    roll_integral: float       # ki of roll as a fraction of kp (per second), active within 3 deg
     max_bank: float            # largest roll setpoint accepted
     min_altitude: float        # altitude setpoints are clipped to [min, max]
     max_altitude: float
@@ -76,21 +76,21 @@ DESIGNS: dict[str, LoopDesign] = {
                         altitude_separation=12.0, altitude_damping=1.0,
                         speed_bandwidth=1.5, speed_integral=0.1,
                         dutch_roll_frequency=1.0, dutch_roll_damping=0.4,
-                        roll_integral=0.3, max_bank=math.radians(45),
+                        roll_integral=1.0, max_bank=math.radians(45),
                         min_altitude=30.0, max_altitude=3000.0, max_pitch=math.radians(25)),
     "uav_zd": LoopDesign(roll_error_max=math.radians(30), roll_damping=1.3,
                          pitch_error_max=math.radians(10), pitch_damping=0.9,
                          altitude_separation=12.0, altitude_damping=1.0,
                          speed_bandwidth=1.5, speed_integral=0.1,
                          dutch_roll_frequency=1.0, dutch_roll_damping=0.4,
-                         roll_integral=0.3, max_bank=math.radians(45),
+                         roll_integral=1.0, max_bank=math.radians(45),
                          min_altitude=30.0, max_altitude=3000.0, max_pitch=math.radians(25)),
     "mav": LoopDesign(roll_error_max=math.radians(25), roll_damping=1.0,
                       pitch_error_max=math.radians(10), pitch_damping=0.9,
                       altitude_separation=12.0, altitude_damping=1.0,
                       speed_bandwidth=1.0, speed_integral=0.1,
                       dutch_roll_frequency=2.0, dutch_roll_damping=0.7,
-                      roll_integral=0.3, max_bank=math.radians(45),
+                      roll_integral=1.0, max_bank=math.radians(45),
                       min_altitude=60.0, max_altitude=4000.0, max_pitch=math.radians(20)),
 }
 
@@ -135,6 +135,7 @@ class Gains:
     trim_elevator: float
     trim_throttle: float
     stall_speed: float    # 1 g, from the coefficients' CLmax (m/s)
+    alpha_limit: float    # angle of attack the elevator will not exceed: CLmax's less 3 deg
     schedule_speed: tuple[float, ...]     # level trims over the speed band (feedforward)
     schedule_pitch: tuple[float, ...]
     schedule_throttle: tuple[float, ...]
@@ -245,7 +246,9 @@ def design_gains(airframe: str) -> Gains:
     schedule = np.linspace(aircraft.envelope.speed_min, aircraft.envelope.speed_max, 12)
     trims = [trim(model, aircraft, float(v)) for v in schedule]
     k = reference.coefficients(model, reference.instance_of(model, aircraft.body))
-    cl_max = float(np.max(reference.lift_drag(k, np.linspace(0.0, 1.0, 2001))[0]))
+    alphas = np.linspace(0.0, 1.0, 2001)
+    lift = reference.lift_drag(k, alphas)[0]
+    cl_max, alpha_peak = float(np.max(lift)), float(alphas[np.argmax(lift)])
     weight = float(model.body_subtreemass[aircraft.body]) * -model.opt.gravity[2]
     stall_speed = math.sqrt(2 * weight / (k["rho"] * k["S"] * cl_max))
     # dutch roll: beta' ~ -a_b1 beta - r (+ turn terms), r' = N_b beta - a_r1 r + a_r2 dr;
@@ -265,7 +268,7 @@ def design_gains(airframe: str) -> Gains:
         sideslip_kp=float(sideslip_kp), sideslip_ki=float(sideslip_ki),
         yaw_damper=float(yaw_damper),
         trim_pitch=cruise.pitch, trim_elevator=cruise.elevator, trim_throttle=cruise.throttle,
-        stall_speed=stall_speed,
+        stall_speed=stall_speed, alpha_limit=alpha_peak - math.radians(3),
         schedule_speed=tuple(float(v) for v in schedule),
         schedule_pitch=tuple(t.pitch for t in trims),
         schedule_throttle=tuple(t.throttle for t in trims),

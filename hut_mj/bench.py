@@ -122,3 +122,64 @@ def format_physics(result: dict) -> str:
         lines.append(f"with/without plugin  {key:14} {ratio:.3f}  ({flag}, goal >= "
                      f"{result['goal_ratio']})")
     return "\n".join(lines)
+
+
+def autopilot(nsim: int = 256, seconds: float = 20.0, repeats: int = 5, quick: bool = False,
+              progress: bool = True) -> dict:
+    """Cost of the autopilot in the loop: simulated seconds per wall second of one UAV_Z and
+    of ``nsim`` batched UAV_Zs, each with the autopilot (50 Hz, vectorised over the batch) and
+    without it (the same 50 Hz loop writing fixed controls), medians of ``repeats``."""
+    from control.autopilot import ClosedLoop
+
+    if quick:
+        seconds, repeats = 1.0, 1
+    model = hut_mj.load_airframe("uav_z")
+    start = _cruise_state(model)
+    periods = int(round(seconds * 50))
+    substeps = int(round(1 / (50 * model.opt.timestep)))
+    rates: dict[tuple[str, bool], list[float]] = {}
+    jobs = [(mode, on) for mode in ("single", "batch") for on in (True, False)]
+    for _ in tqdm(range(repeats), desc="bench autopilot", disable=not progress):
+        for mode, on in jobs:
+            if mode == "single":
+                sim = mujoco.MjData(model)
+                sim.qpos[:], sim.qvel[:], sim.act[:], sim.ctrl[:] = (
+                    start.qpos, start.qvel, start.act, start.ctrl)
+                n = 1
+            else:
+                sim = mjbatch.Batch(model, nsim=nsim, nthread=0)
+                sim.qpos[:], sim.qvel[:], sim.act[:], sim.ctrl[:] = (
+                    start.qpos, start.qvel, start.act, start.ctrl)
+                n = nsim
+            loop = ClosedLoop(model, sim)
+            loop.command(0.2, 26.0, 1000.0)
+            t0 = time.perf_counter()
+            if on:
+                loop.step(periods)
+            else:
+                ctrl = sim.ctrl if mode == "batch" else sim.ctrl[None]
+                for _ in range(periods):
+                    ctrl[:, :] = start.ctrl
+                    if mode == "batch":
+                        sim.step(nstep=substeps)
+                    else:
+                        mujoco.mj_step(model, sim, nstep=substeps)
+            rates.setdefault((mode, on), []).append(n * seconds / (time.perf_counter() - t0))
+    cases = [dict(mode=mode, autopilot=on, aircraft=nsim if mode == "batch" else 1,
+                  aircraft_seconds_per_second=statistics.median(rates[(mode, on)]))
+             for mode, on in jobs]
+    ratio = {mode: statistics.median(rates[(mode, True)]) / statistics.median(rates[(mode, False)])
+             for mode in ("single", "batch")}
+    return dict(benchmark="autopilot", control_rate_hz=50, physics_rate_hz=1 / model.opt.timestep,
+                seconds=seconds, repeats=repeats, cases=cases, ratio_with_over_without=ratio,
+                machine=dict(cpus=os.cpu_count(), mujoco=mujoco.__version__))
+
+
+def format_autopilot(result: dict) -> str:
+    lines = [f"{'mode':7} {'aircraft':>8} {'autopilot':>9} {'aircraft-s/s':>13}"]
+    for c in result["cases"]:
+        lines.append(f"{c['mode']:7} {c['aircraft']:8d} {'on' if c['autopilot'] else 'off':>9} "
+                     f"{c['aircraft_seconds_per_second']:13,.0f}")
+    for mode, ratio in result["ratio_with_over_without"].items():
+        lines.append(f"with/without autopilot  {mode:7} {ratio:.3f}")
+    return "\n".join(lines)

@@ -1,7 +1,10 @@
 """The ``hut`` command line.
 
     hut demo [--plot FILE.png] [--json FILE]   fly the three airframes, report and plot
-    hut bench physics [--json]                  physics throughput with/without the plugin
+    hut fly AIRFRAME [--roll DEG] [--speed MPS] [--altitude M] [--schedule FILE] --duration S
+                                                fly under the autopilot, step-response figures
+    hut identify [AIRFRAME ...]                 re-identify the reduced kinematic models
+    hut bench physics|autopilot [--json]        throughput benchmarks
     hut build-plugin [--force]                  (re)build the hut.aero plugin, print its path
 """
 
@@ -9,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 
@@ -28,13 +32,55 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    if args.target == "physics":
-        from hut_mj import bench
+    from hut_mj import bench
 
+    if args.target == "physics":
         result = bench.physics(nsim=args.nsim, repeats=args.repeats, quick=args.quick)
-        print(json.dumps(result, indent=2) if args.json else bench.format_physics(result))
-        return 0
-    raise AssertionError(args.target)
+        text = bench.format_physics(result)
+    else:
+        result = bench.autopilot(nsim=args.nsim, repeats=min(args.repeats, 5), quick=args.quick)
+        text = bench.format_autopilot(result)
+    print(json.dumps(result, indent=2) if args.json else text)
+    return 0
+
+
+def _fly(args: argparse.Namespace) -> int:
+    from control import fly
+    from hut_mj.airframes import find_aircraft, load_airframe
+
+    if args.schedule:
+        schedule = fly.load_schedule(args.schedule)
+    else:
+        envelope = find_aircraft(load_airframe(args.airframe)).envelope
+        schedule = [fly.Setpoint(args.step_at, math.radians(args.roll),
+                                 args.speed if args.speed is not None else envelope.cruise_speed,
+                                 args.altitude if args.altitude is not None
+                                 else args.start_altitude)]
+    log = fly.fly(args.airframe, schedule, args.duration, start_altitude=args.start_altitude)
+    print(fly.report(log, schedule, args.start_altitude))
+    if args.csv:
+        log.to_csv(args.csv)
+        print(f"time series written to {args.csv}")
+    if args.plot:
+        fly.plot(log, args.plot, title=args.airframe)
+        print(f"plot written to {args.plot}")
+    return 0
+
+
+def _identify(args: argparse.Namespace) -> int:
+    from control import reduced
+    from hut_mj.airframes import AIRFRAMES
+
+    for name in args.airframes or AIRFRAMES:
+        params = reduced.identify(name, duration=args.duration, seed=args.seed)
+        path = params.save()
+        errors = reduced.prediction_errors(params, seed=args.seed + 1)
+        print(f"{name}: omega {params.roll_omega:.3f} rad/s, zeta {params.roll_zeta:.3f}, "
+              f"tau {params.speed_tau:.3f} s (fit rms roll {params.roll_rmse_deg:.2f} deg, "
+              f"speed {params.speed_rmse:.2f} m/s); held-out 10 s prediction: position "
+              f"{errors['position_m']:.1f} m ({100 * errors['position_fraction']:.1f} % of "
+              f"distance), heading {math.degrees(errors['heading_rad']):.1f} deg -> {path}")
+    return 0
 
 
 def _build_plugin(args: argparse.Namespace) -> int:
@@ -55,8 +101,28 @@ def parser() -> argparse.ArgumentParser:
     demo.add_argument("--bank", type=float, default=30.0, help="turn bank angle, degrees")
     demo.set_defaults(run=_demo)
 
+    fly = sub.add_parser("fly", help="fly one airframe under the autopilot")
+    fly.add_argument("airframe", choices=["mav", "uav_z", "uav_zd"])
+    fly.add_argument("--roll", type=float, default=0.0, help="roll setpoint, degrees")
+    fly.add_argument("--speed", type=float, help="airspeed setpoint, m/s (default cruise)")
+    fly.add_argument("--altitude", type=float, help="altitude setpoint, m (default: start)")
+    fly.add_argument("--schedule", metavar="FILE",
+                     help="CSV of setpoint changes: t,roll_deg,speed,altitude")
+    fly.add_argument("--duration", type=float, required=True, help="seconds to fly")
+    fly.add_argument("--step-at", type=float, default=1.0, help="time of the setpoint step")
+    fly.add_argument("--start-altitude", type=float, default=500.0)
+    fly.add_argument("--csv", metavar="FILE", help="write the time series")
+    fly.add_argument("--plot", metavar="FILE.png", help="write a plot")
+    fly.set_defaults(run=_fly)
+
+    ident = sub.add_parser("identify", help="identify the reduced kinematic models")
+    ident.add_argument("airframes", nargs="*", help="default: all three")
+    ident.add_argument("--duration", type=float, default=120.0, help="identification flight, s")
+    ident.add_argument("--seed", type=int, default=0)
+    ident.set_defaults(run=_identify)
+
     bench = sub.add_parser("bench", help="benchmarks")
-    bench.add_argument("target", choices=["physics"], help="what to benchmark")
+    bench.add_argument("target", choices=["physics", "autopilot"], help="what to benchmark")
     bench.add_argument("--json", action="store_true", help="print JSON instead of a table")
     bench.add_argument("--nsim", type=int, default=256, help="simulations in the batch")
     bench.add_argument("--repeats", type=int, default=7, help="timed repeats (median)")

@@ -42,3 +42,36 @@ def test_unknown_command_is_a_usage_error():
     with pytest.raises(SystemExit) as e:
         cli.main(["fly-to-the-moon"])
     assert e.value.code == 2
+
+
+def test_fly_prints_step_figures_and_writes_csv_and_plot(tmp_path, capsys):
+    csv, plot = tmp_path / "f.csv", tmp_path / "f.png"
+    assert cli.main(["fly", "uav_zd", "--roll", "20", "--duration", "6", "--csv", str(csv),
+                     "--plot", str(plot)]) == 0
+    out = capsys.readouterr().out
+    assert "roll" in out and "overshoot" in out and "settling" in out
+    header = csv.read_text().splitlines()[0].split(",")
+    for column in ("t", "x", "y", "z", "roll_deg", "pitch_deg", "yaw_deg", "airspeed",
+                   "alpha_deg", "beta_deg", "roll_setpoint_deg", "speed_setpoint",
+                   "altitude_setpoint", "aileron_deg", "elevator_deg", "rudder_deg", "throttle"):
+        assert column in header
+    assert len(csv.read_text().splitlines()) == 6 * 50 + 1
+    assert plot.stat().st_size > 20_000
+
+
+def test_fly_with_a_schedule_and_a_bad_schedule(tmp_path, capsys):
+    schedule = tmp_path / "s.csv"
+    schedule.write_text("t,roll_deg,speed,altitude\n1,15,27,510\n4,-15,24,500\n")
+    assert cli.main(["fly", "uav_z", "--schedule", str(schedule), "--duration", "6"]) == 0
+    assert "sideslip max" in capsys.readouterr().out
+    schedule.write_text("t,roll\n1,15\n")
+    assert cli.main(["fly", "uav_z", "--schedule", str(schedule), "--duration", "6"]) == 2
+    assert "needs the columns" in capsys.readouterr().err
+
+
+def test_bench_autopilot_quick():
+    result = bench.autopilot(nsim=4, quick=True, progress=False)
+    assert {(c["mode"], c["autopilot"]) for c in result["cases"]} == {
+        (m, a) for m in ("single", "batch") for a in (True, False)}
+    assert all(c["aircraft_seconds_per_second"] > 0 for c in result["cases"])
+    assert "with/without autopilot" in bench.format_autopilot(result)
