@@ -81,6 +81,15 @@ class SetpointReport:
         return bool(self.roll.any() or self.speed.any() or self.altitude.any())
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product over the last axis (np.cross costs more for small arrays)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
 def _quat_to_matrix(quat: np.ndarray) -> np.ndarray:
     """(..., 4) quaternions (w, x, y, z) to (..., 3, 3) rotation matrices."""
     w, x, y, z = np.moveaxis(quat / np.linalg.norm(quat, axis=-1, keepdims=True), -1, 0)
@@ -115,7 +124,7 @@ class StateIndex:
         arm = np.einsum("saij,aj->sai", R, self.cg)
         cg_pos = pos + arm
         omega_w = np.einsum("saij,saj->sai", R, omega)
-        cg_vel = vel + np.cross(omega_w, arm)
+        cg_vel = vel + _cross(omega_w, arm)
         air_w = cg_vel - self.wind
         air_b = np.einsum("saji,saj->sai", R, air_w)                # R^T v
         if plugin_state is not None and (self.gust >= 0).all():
@@ -171,6 +180,7 @@ class Autopilot:
         self.speed_setpoint = self._g["cruise_speed"].copy()
         self.altitude_setpoint = np.full(self.n, 500.0)
         self.clipped_total = 0
+        self._update_feedforward()
         self.reset()
 
     # ---------------------------------------------------------------- setpoints
@@ -201,6 +211,7 @@ class Autopilot:
         self.clipped_total += int(report.roll.sum() + report.speed.sum() + report.altitude.sum())
         self.roll_setpoint, self.speed_setpoint = clipped_roll, clipped_speed
         self.altitude_setpoint = clipped_alt
+        self._update_feedforward()
         return report
 
     def reset(self, mask: np.ndarray | None = None) -> None:
@@ -214,14 +225,17 @@ class Autopilot:
 
     # ---------------------------------------------------------------- control law
 
-    def _feedforward(self, name: str, speed: np.ndarray) -> np.ndarray:
-        """Level-trim ``name`` at ``speed`` per aircraft (linear in the trim schedule)."""
-        grid, values = self._schedule["speed"], self._schedule[name]
+    def _update_feedforward(self) -> None:
+        """Level trims (pitch, throttle, elevator) at the speed setpoints, interpolated in
+        the trim schedule; recomputed when the setpoints change, not every period."""
+        grid, speed = self._schedule["speed"], self.speed_setpoint
         i = np.clip(np.sum(grid <= speed[:, None], axis=1) - 1, 0, grid.shape[1] - 2)
         rows = np.arange(self.n)
         lo, hi = grid[rows, i], grid[rows, i + 1]
         w = np.clip((speed - lo) / (hi - lo), 0.0, 1.0)
-        return values[rows, i] * (1 - w) + values[rows, i + 1] * w
+        self._ff = {name: self._schedule[name][rows, i] * (1 - w)
+                    + self._schedule[name][rows, i + 1] * w
+                    for name in ("pitch", "throttle", "elevator")}
 
     def __call__(self, m: Measurement) -> np.ndarray:
         """One control period: return (N, 4) aileron, elevator, rudder, throttle commands."""
@@ -229,7 +243,7 @@ class Autopilot:
         lo, hi = self.low, self.high
 
         def saturate(raw, column):
-            out = np.clip(raw, lo[:, column], hi[:, column])
+            out = np.minimum(np.maximum(raw, lo[:, column]), hi[:, column])
             return out, out != raw
 
         def integrate(acc, error, saturated, output_sign):
@@ -254,7 +268,7 @@ class Autopilot:
         alt_error = self.altitude_setpoint - m.altitude
         in_zone = np.abs(alt_error) < ALTITUDE_HOLD_ZONE
         alt_error_c = np.clip(alt_error, -ALTITUDE_HOLD_ZONE, ALTITUDE_HOLD_ZONE)
-        pitch_raw = (self._feedforward("pitch", self.speed_setpoint) + g["altitude_kp"] * alt_error_c
+        pitch_raw = (self._ff["pitch"] + g["altitude_kp"] * alt_error_c
                      + g["altitude_ki"] * self._alt_int - g["altitude_kd"] * m.climb_rate)
         pitch_c = np.clip(pitch_raw, -self.max_pitch, self.max_pitch)
         sat_p = pitch_c != pitch_raw
@@ -267,12 +281,12 @@ class Autopilot:
         pitch_term = g["pitch_kp"] * (pitch_c - m.pitch)
         nose_up = pitch_term * np.sign(g["pitch_kp"]) > 0
         pitch_term = np.where((excess > 0) & nose_up, 0.0, pitch_term)
-        elevator, _ = saturate(self._feedforward("elevator", self.speed_setpoint) + pitch_term
+        elevator, _ = saturate(self._ff["elevator"] + pitch_term
                                - g["pitch_kd"] * m.q - 2.0 * g["pitch_kp"] * excess, 1)
 
         # airspeed -> throttle: trim feedforward + P is a first-order loop; a slow integrator
         speed_error = self.speed_setpoint - m.airspeed
-        throttle, sat_t = saturate(self._feedforward("throttle", self.speed_setpoint)
+        throttle, sat_t = saturate(self._ff["throttle"]
                                    + g["speed_kp"] * speed_error
                                    + g["speed_ki"] * self._speed_int, 3)
         near = np.abs(speed_error) < SPEED_INTEGRATOR_ZONE  # no windup during big changes
