@@ -183,3 +183,87 @@ def format_autopilot(result: dict) -> str:
     for mode, ratio in result["ratio_with_over_without"].items():
         lines.append(f"with/without autopilot  {mode:7} {ratio:.3f}")
     return "\n".join(lines)
+
+
+def suites(sizes=(64, 256), decisions: int = 20, repeats: int = 3, quick: bool = False,
+           progress: bool = True) -> dict:
+    """Environment decisions per second of every suite task: the single dm_control env and
+    the batch at each size, with simulated seconds (and aircraft-seconds; for flocking,
+    follower-seconds) per wall second; plus the time to render an 84x84 situation map of 10
+    units."""
+    from hut_mj import situation, suite
+    from hut_mj.suite.batched import BatchedEnv
+
+    if quick:
+        sizes, decisions, repeats = (4,), 2, 1
+    rows = []
+    tasks = suite.BENCHMARKING
+    for domain, task in tqdm(tasks, desc="bench suites", disable=not progress):
+        env = suite.load(domain, task, task_kwargs={"random": 0})
+        random = np.random.RandomState(0)
+        spec = env.action_spec()
+        core = env.task.core
+        followers = (len(core.aircraft) - 1) if domain == "flocking" else len(core.aircraft)
+        interval = core.decision_interval
+
+        def act(n=None):
+            size = () if n is None else (n,)
+            if hasattr(spec, "num_values"):
+                return random.randint(spec.num_values, size=size)
+            return random.uniform(spec.minimum, spec.maximum, size=size + spec.shape)
+
+        times = []
+        for _ in range(repeats):
+            env.reset()
+            t0 = time.perf_counter()
+            for _ in range(decisions):
+                env.step(act())
+            times.append(time.perf_counter() - t0)
+        rate = decisions / statistics.median(times)
+        rows.append(dict(domain=domain, task=task, mode="single", copies=1,
+                         decisions_per_second=rate, sim_seconds_per_second=rate * interval,
+                         agent_seconds_per_second=rate * interval * followers))
+        for n in sizes:
+            batch = BatchedEnv(domain, task, n, seed=0)
+            batch.reset()
+            times = []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                for _ in range(decisions):
+                    batch.step(act(n))
+                times.append(time.perf_counter() - t0)
+            rate = n * decisions / statistics.median(times)
+            rows.append(dict(domain=domain, task=task, mode="batch", copies=n,
+                             decisions_per_second=rate, sim_seconds_per_second=rate * interval,
+                             agent_seconds_per_second=rate * interval * followers))
+    rng = np.random.default_rng(0)
+    k = 10
+    rr = rng.uniform(700, 1000, k)
+    units = situation.Units(rng.uniform(-2000, 2000, (k, 2)), rr, 0.6 * rr, 0.3 * rr)
+    frame = situation.MapFrame((0.0, 0.0), 6000.0, 84)
+    render = []
+    for _ in range(5 if quick else 50):
+        t0 = time.perf_counter()
+        situation.situation_map(units, frame, (0.0, 0.0), (1000.0, 1000.0))
+        render.append(time.perf_counter() - t0)
+    flock = [r for r in rows if r["domain"] == "flocking" and r["task"] == "follow"
+             and r["mode"] == "batch"]
+    best = max((r["agent_seconds_per_second"] for r in flock), default=0.0)
+    return dict(benchmark="suites", rows=rows, decisions=decisions, repeats=repeats,
+                situation_map_ms=1e3 * statistics.median(render),
+                flocking_follower_seconds_per_second=best,
+                goal_follower_seconds_per_second=1000.0, meets_goal=best >= 1000.0,
+                machine=dict(cpus=os.cpu_count(), mujoco=mujoco.__version__))
+
+
+def format_suites(result: dict) -> str:
+    lines = [f"{'task':22} {'mode':6} {'copies':>6} {'decisions/s':>12} {'sim-s/s':>9} "
+             f"{'agent-s/s':>10}"]
+    for r in result["rows"]:
+        lines.append(f"{r['domain'] + '/' + r['task']:22} {r['mode']:6} {r['copies']:6d} "
+                     f"{r['decisions_per_second']:12,.1f} {r['sim_seconds_per_second']:9,.0f} "
+                     f"{r['agent_seconds_per_second']:10,.0f}")
+    lines.append(f"situation map 84x84, 10 units: {result['situation_map_ms']:.2f} ms")
+    lines.append(f"batched flocking: {result['flocking_follower_seconds_per_second']:,.0f} "
+                 f"follower-seconds per wall second (goal >= 1000)")
+    return "\n".join(lines)

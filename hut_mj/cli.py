@@ -4,7 +4,7 @@
     hut fly AIRFRAME [--roll DEG] [--speed MPS] [--altitude M] [--schedule FILE] --duration S
                                                 fly under the autopilot, step-response figures
     hut identify [AIRFRAME ...]                 re-identify the reduced kinematic models
-    hut bench physics|autopilot [--json]        throughput benchmarks
+    hut bench physics|autopilot|suites [--json] throughput benchmarks
     hut build-plugin [--force]                  (re)build the hut.aero plugin, print its path
 """
 
@@ -37,6 +37,9 @@ def _bench(args: argparse.Namespace) -> int:
     if args.target == "physics":
         result = bench.physics(nsim=args.nsim, repeats=args.repeats, quick=args.quick)
         text = bench.format_physics(result)
+    elif args.target == "suites":
+        result = bench.suites(quick=args.quick, repeats=min(args.repeats, 3))
+        text = bench.format_suites(result)
     else:
         result = bench.autopilot(nsim=args.nsim, repeats=min(args.repeats, 5), quick=args.quick)
         text = bench.format_autopilot(result)
@@ -122,7 +125,8 @@ def parser() -> argparse.ArgumentParser:
     ident.set_defaults(run=_identify)
 
     bench = sub.add_parser("bench", help="benchmarks")
-    bench.add_argument("target", choices=["physics", "autopilot"], help="what to benchmark")
+    bench.add_argument("target", choices=["physics", "autopilot", "suites"],
+                       help="what to benchmark")
     bench.add_argument("--json", action="store_true", help="print JSON instead of a table")
     bench.add_argument("--nsim", type=int, default=256, help="simulations in the batch")
     bench.add_argument("--repeats", type=int, default=7, help="timed repeats (median)")

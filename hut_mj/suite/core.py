@@ -1,0 +1,301 @@
+"""The machinery every suite shares: a vectorised task core, run on one dm_control Physics or on a
+``mujoco.batch.Batch`` of copies.
+
+A task is written once, as a ``TaskCore`` whose methods take and return arrays with a leading
+copy axis (N). The dm_control environment runs it with N = 1; ``hut_mj.suite.batched`` runs it
+with N copies over ``mujoco.batch.Batch``. Same code, same arithmetic, so the two produce the
+same observations and rewards bit for bit from the same seeds (``tests/test_suite.py``).
+
+Time scales: physics 200 Hz (``model.opt.timestep``); autopilot 50 Hz (one ``FlightPhysics``
+step = one control period); agent decisions every ``TaskCore.decision_interval`` seconds.
+"""
+
+from __future__ import annotations
+
+import abc
+import collections
+import functools
+from collections.abc import Sequence
+
+import warnings
+
+import mujoco
+import numpy as np
+from dm_env import specs
+
+with warnings.catch_warnings():
+    # dm_control probes an OpenGL backend on import; headless machines warn. The suites do
+    # not render through it (hut_mj.viewer uses meshcat).
+    warnings.filterwarnings("ignore", message=".*DISPLAY.*")
+    from dm_control import mujoco as dm_mujoco
+    from dm_control.mujoco import wrapper
+    from dm_control.suite import base
+
+import hut_mj
+from control.autopilot import ClosedLoop, Measurement
+from hut_mj.trim import trim
+
+CONTROL_RATE_HZ = 50.0
+
+
+class World:
+    """N copies of a scene under the autopilot: state rows, measurements, placement.
+
+    Args:
+        model: the compiled scene.
+        sim: an MjData (N = 1) or a ``mujoco.batch.Batch`` (N = nsim).
+    """
+
+    def __init__(self, model: mujoco.MjModel, sim):
+        self.model = model
+        self.loop = ClosedLoop(model, sim, rate_hz=CONTROL_RATE_HZ)
+        self.n = self.loop.nsim
+        self.aircraft = self.loop.aircraft
+        self.names = [a.name for a in self.aircraft]
+        self.count = len(self.aircraft)
+        self.period = 1.0 / CONTROL_RATE_HZ
+        self.time = np.zeros(self.n)  # per copy, seconds since its episode began
+        self._scratch = mujoco.MjData(model)
+        self._measurement: Measurement | None = None
+
+    def index(self, name: str) -> int:
+        return self.names.index(name)
+
+    def rows(self, field: str) -> np.ndarray:
+        return self.loop._rows(field)
+
+    # ------------------------------------------------------------------ reading
+
+    def measure(self) -> Measurement:
+        """Measurement of every controller (flat, copy-major), cached until the next step."""
+        if self._measurement is None:
+            self._measurement = self.loop.measure()
+        return self._measurement
+
+    def field(self, name: str) -> np.ndarray:
+        """A measured quantity as (N, aircraft) (or (N, aircraft, 3) for vectors)."""
+        value = getattr(self.measure(), name)
+        return value.reshape(self.n, self.count, *value.shape[1:])
+
+    # ------------------------------------------------------------------ stepping
+
+    def step_period(self) -> None:
+        self.loop.step(1)
+        self.time += self.period
+        self._measurement = None
+
+    # ------------------------------------------------------------------ placing
+
+    def place(self, copy: int, name: str, x: float, y: float, altitude: float,
+              heading: float, speed: float) -> None:
+        """Put one aircraft of one copy in trimmed level flight (its controls too), flying
+        along ``heading`` (rad, counter-clockwise from +x) at ``speed``."""
+        aircraft = self.aircraft[self.index(name)]
+        condition = _cruise_trim(self.model, aircraft.name, aircraft.airframe, speed)
+        condition.apply(self.model, self._scratch, aircraft, position=(x, y, altitude),
+                        course=heading)
+        qpos, qvel, act, ctrl = (self.rows(f)[copy] for f in ("qpos", "qvel", "act", "ctrl"))
+        qpos[aircraft.qpos:aircraft.qpos + 7] = self._scratch.qpos[aircraft.qpos:aircraft.qpos + 7]
+        qvel[aircraft.dof:aircraft.dof + 6] = self._scratch.qvel[aircraft.dof:aircraft.dof + 6]
+        for actuator in aircraft.actuators:
+            ctrl[actuator] = self._scratch.ctrl[actuator]
+            adr = self.model.actuator_actadr[actuator]
+            act[adr] = self._scratch.act[adr]
+        self._measurement = None
+
+    def begin_episode(self, copies: np.ndarray) -> None:
+        """Reset time and autopilot integrators of ``copies`` (after placing their aircraft)."""
+        self.time[copies] = 0.0
+        mask = np.zeros((self.n, self.count), bool)
+        mask[copies] = True
+        self.loop.autopilot.reset(mask.reshape(-1))
+        self._measurement = None
+
+    def command(self, roll: np.ndarray, speed: np.ndarray, altitude: np.ndarray):
+        """Setpoints (N, aircraft) for every controller."""
+        return self.loop.command(roll, speed, altitude)
+
+    @property
+    def setpoints(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        pilot = self.loop.autopilot
+        shape = (self.n, self.count)
+        return (pilot.roll_setpoint.reshape(shape), pilot.speed_setpoint.reshape(shape),
+                pilot.altitude_setpoint.reshape(shape))
+
+
+@functools.lru_cache(maxsize=512)
+def _cruise_trim_cached(airframe: str, speed: float):
+    model = hut_mj.load_airframe(airframe)
+    return trim(model, hut_mj.find_aircraft(model), speed)
+
+
+def _cruise_trim(model, name, airframe, speed):
+    """Level trim of ``airframe`` at ``speed`` rounded to 0.25 m/s (cached: a trim is ~10 ms
+    and resets are frequent); the trim only depends on the airframe, not on the scene."""
+    return _cruise_trim_cached(airframe, round(speed * 4) / 4)
+
+
+class DecisionResult(collections.namedtuple("DecisionResult", "reward terminal discount")):
+    """Per copy: reward (N,), terminal (N,) bool (episode over by the task), discount (N,)."""
+
+
+class TaskCore(abc.ABC):
+    """A task, vectorised over N copies. Subclasses define the class attributes and methods."""
+
+    #: (aircraft name, airframe) pairs of the scene
+    aircraft: Sequence[tuple[str, str]] = ()
+    decision_interval: float = 0.5
+    time_limit: float = 60.0
+
+    def build_model(self) -> mujoco.MjModel:
+        return hut_mj.build_scene(self.aircraft)
+
+    @property
+    def periods_per_decision(self) -> int:
+        return int(round(self.decision_interval * CONTROL_RATE_HZ))
+
+    @abc.abstractmethod
+    def action_spec(self) -> specs.Array:
+        """The bounded (or discrete) action spec of one copy."""
+
+    @abc.abstractmethod
+    def observation_spec(self) -> collections.OrderedDict:
+        """Observation specs of one copy, by name."""
+
+    @abc.abstractmethod
+    def initialize(self, world: World, copies: np.ndarray, randoms: Sequence) -> None:
+        """Start episodes of ``copies``, drawing from ``randoms[i]`` for copy ``copies[i]``."""
+
+    @abc.abstractmethod
+    def apply_action(self, world: World, action: np.ndarray) -> None:
+        """Turn validated actions (N, ...) into setpoints (and task events)."""
+
+    def before_period(self, world: World) -> None:
+        """Called before every control period (scripted aircraft, events)."""
+
+    @abc.abstractmethod
+    def after_decision(self, world: World, randoms: Sequence) -> DecisionResult:
+        """Rewards and terminations of every copy at the end of a decision interval."""
+
+    @abc.abstractmethod
+    def observation(self, world: World) -> collections.OrderedDict:
+        """Observations (N, ...) by name."""
+
+    # ------------------------------------------------------------------ shared helpers
+
+    def validate_action(self, action) -> np.ndarray:
+        """(N, ...) actions checked against the spec: finite, of the right shape, in bounds
+        (continuous actions are clipped to the bounds, as dm_control tasks do)."""
+        spec = self.action_spec()
+        array = np.asarray(action, dtype=float)
+        if array.shape[1:] != spec.shape:
+            raise ValueError(f"action shape {array.shape[1:]} does not match the task's "
+                             f"action spec {spec.shape}")
+        if not np.isfinite(array).all():
+            raise ValueError(f"non-finite action {array.tolist()}: actions must be finite "
+                             f"numbers inside [{spec.minimum}, {spec.maximum}]")
+        if isinstance(spec, specs.DiscreteArray):
+            if ((array != np.round(array)) | (array < 0) | (array >= spec.num_values)).any():
+                raise ValueError(f"action {array.tolist()} is not one of 0..{spec.num_values - 1}")
+            return array.astype(int)
+        return np.clip(array, spec.minimum, spec.maximum)
+
+
+# ---------------------------------------------------------------------- dm_control adapter
+
+
+class FlightPhysics(dm_mujoco.Physics):
+    """dm_control Physics whose ``step`` is one autopilot control period (4 physics steps).
+
+    The task attaches a ``World`` and its core; ``timestep()`` is the control period, so the
+    environment's ``control_timestep`` is the decision interval.
+    """
+
+    _world: World | None = None
+    _core: TaskCore | None = None
+
+    @classmethod
+    def from_mjmodel(cls, model: mujoco.MjModel) -> "FlightPhysics":
+        return cls.from_model(wrapper.MjModel(model))
+
+    def attach(self, core: TaskCore) -> World:
+        if self._world is None:
+            self._world = World(self.model.ptr, self.data.ptr)
+            self._core = core
+        return self._world
+
+    def timestep(self) -> float:
+        return 1.0 / CONTROL_RATE_HZ
+
+    def step(self, nstep: int = 1) -> None:
+        for _ in range(nstep):
+            self._core.before_period(self._world)
+            self._world.step_period()
+
+
+class SuiteTask(base.Task):
+    """A dm_control Task running a ``TaskCore`` with one copy."""
+
+    def __init__(self, core: TaskCore, random=None):
+        super().__init__(random=random)
+        self.core = core
+        self._result: DecisionResult | None = None
+
+    def _world(self, physics: FlightPhysics) -> World:
+        return physics.attach(self.core)
+
+    def initialize_episode(self, physics: FlightPhysics) -> None:
+        world = self._world(physics)
+        self.core.initialize(world, np.array([0]), [self.random])
+        world.begin_episode(np.array([0]))
+        self._result = None
+
+    def before_step(self, action, physics: FlightPhysics) -> None:
+        self.core.apply_action(self._world(physics),
+                               self.core.validate_action(np.asarray(action)[None]))
+
+    def after_step(self, physics: FlightPhysics) -> None:
+        self._result = self.core.after_decision(self._world(physics), [self.random])
+
+    def action_spec(self, physics):
+        return self.core.action_spec()
+
+    def observation_spec(self, physics):
+        return self.core.observation_spec()
+
+    def get_observation(self, physics) -> collections.OrderedDict:
+        obs = self.core.observation(self._world(physics))
+        return collections.OrderedDict((k, np.array(v[0])) for k, v in obs.items())
+
+    def get_reward(self, physics) -> float:
+        return float(self._result.reward[0]) if self._result is not None else 0.0
+
+    def get_termination(self, physics):
+        if self._result is not None and self._result.terminal[0]:
+            return float(self._result.discount[0])
+        return None
+
+
+def make_environment(core: TaskCore, random=None, environment_kwargs=None):
+    """The dm_control ``Environment`` of a core: its time limit and decision interval."""
+    from dm_control.rl import control
+
+    physics = FlightPhysics.from_mjmodel(core.build_model())
+    task = SuiteTask(core, random=random)
+    kwargs = dict(time_limit=core.time_limit, n_sub_steps=core.periods_per_decision)
+    kwargs.update(environment_kwargs or {})
+    return control.Environment(physics, task, **kwargs)
+
+
+# ---------------------------------------------------------------------- geometry helpers
+
+
+def wrap_angle(angle: np.ndarray) -> np.ndarray:
+    """Angles wrapped to (-pi, pi]."""
+    return -((-np.asarray(angle) + np.pi) % (2 * np.pi) - np.pi)
+
+
+def to_body_frame(dx: np.ndarray, dy: np.ndarray, heading: np.ndarray):
+    """World offsets (dx, dy) in a frame turned by ``heading``: (forward, left)."""
+    c, s = np.cos(heading), np.sin(heading)
+    return c * dx + s * dy, -s * dx + c * dy
