@@ -328,17 +328,19 @@ class ClosedLoop:
         self.autopilot = Autopilot([a.airframe for a in self.aircraft] * self.nsim, rate_hz)
         self.last_commands = np.zeros((self.autopilot.n, 4))
 
-    def _rows(self, field: str) -> np.ndarray:
+    def rows(self, field: str) -> np.ndarray:
+        """An MjData field as (nsim, ...) rows: the batch's live state views, or the single
+        MjData's array with a leading axis of one (a view: writes go to the simulation)."""
         value = getattr(self.sim, field)
         return value if self.batched else value[None]
 
     @property
     def time(self) -> float:
-        return float(self._rows("time")[0]) if self.batched else float(self.sim.time)
+        return float(self.rows("time")[0]) if self.batched else float(self.sim.time)
 
     def measure(self) -> Measurement:
-        state = self._rows("plugin_state") if self.model.npluginstate else None
-        return self.index.measure(self._rows("qpos"), self._rows("qvel"), state)
+        state = self.rows("plugin_state") if self.model.npluginstate else None
+        return self.index.measure(self.rows("qpos"), self.rows("qvel"), state)
 
     def command(self, roll, speed, altitude) -> SetpointReport:
         """Setpoints for every aircraft: scalars, or arrays of (nsim x naircraft) values."""
@@ -352,7 +354,7 @@ class ClosedLoop:
         for _ in range(periods):
             commands = self.autopilot(self.measure())
             self.last_commands = commands
-            ctrl = self._rows("ctrl")
+            ctrl = self.rows("ctrl")
             ctrl[:, self.index.actuators] = commands.reshape(self.nsim, len(self.aircraft), 4)
             if self.batched:
                 self.sim.step(nstep=self.substeps)

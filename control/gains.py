@@ -70,21 +70,17 @@ class LoopDesign:
 #: heavier UAV_ZD gets a light damper to zeta 0.4. The Cessna's is slow and weakly damped
 #: (omega ~2.5 rad/s, zeta ~0.2): stiffen it 2x to zeta 0.7, which keeps the sideslip of a
 #: 30 deg roll-in under 3 deg.
-DESIGNS: dict[str, LoopDesign] = {
-    "uav_z": LoopDesign(roll_error_max=math.radians(30), roll_damping=1.3,
+_AEROSONDE = LoopDesign(roll_error_max=math.radians(30), roll_damping=1.3,
                         pitch_error_max=math.radians(10), pitch_damping=0.9,
                         altitude_separation=12.0, altitude_damping=1.0,
                         speed_bandwidth=1.5, speed_integral=0.1,
                         dutch_roll_frequency=1.0, dutch_roll_damping=0.4,
                         roll_integral=1.0, max_bank=math.radians(45),
-                        min_altitude=30.0, max_altitude=3000.0, max_pitch=math.radians(25)),
-    "uav_zd": LoopDesign(roll_error_max=math.radians(30), roll_damping=1.3,
-                         pitch_error_max=math.radians(10), pitch_damping=0.9,
-                         altitude_separation=12.0, altitude_damping=1.0,
-                         speed_bandwidth=1.5, speed_integral=0.1,
-                         dutch_roll_frequency=1.0, dutch_roll_damping=0.4,
-                         roll_integral=1.0, max_bank=math.radians(45),
-                         min_altitude=30.0, max_altitude=3000.0, max_pitch=math.radians(25)),
+                        min_altitude=30.0, max_altitude=3000.0, max_pitch=math.radians(25))
+
+DESIGNS: dict[str, LoopDesign] = {
+    "uav_z": _AEROSONDE,
+    "uav_zd": _AEROSONDE,  # the same loops: linearise() measures the stores' effect
     "mav": LoopDesign(roll_error_max=math.radians(25), roll_damping=1.0,
                       pitch_error_max=math.radians(10), pitch_damping=0.9,
                       altitude_separation=12.0, altitude_damping=1.0,

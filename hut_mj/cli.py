@@ -5,6 +5,7 @@
                                                 fly under the autopilot, step-response figures
     hut identify [AIRFRAME ...]                 re-identify the reduced kinematic models
     hut bench physics|autopilot|suites [--json] throughput benchmarks
+    hut view DOMAIN TASK [--policy P] [--record FILE.html]   watch a suite episode in meshcat
     hut build-plugin [--force]                  (re)build the hut.aero plugin, print its path
 """
 
@@ -86,6 +87,20 @@ def _identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _view(args: argparse.Namespace) -> int:
+    from hut_mj.suite.watch import watch
+
+    result = watch(args.domain, args.task, policy=args.policy, seed=args.seed,
+                   duration=args.duration, record=args.record, live=not args.no_server,
+                   speed=args.speed)
+    print(f"{result['domain']}/{result['task']} with the {result['policy']} policy: "
+          f"{result['decisions']} decisions, {result['seconds']:.0f} s, return "
+          f"{result['episode_return']:.2f}")
+    if args.record:
+        print(f"animation written to {args.record}")
+    return 0
+
+
 def _build_plugin(args: argparse.Namespace) -> int:
     from hut_mj.aero import build
 
@@ -132,6 +147,17 @@ def parser() -> argparse.ArgumentParser:
     bench.add_argument("--repeats", type=int, default=7, help="timed repeats (median)")
     bench.add_argument("--quick", action="store_true", help="tiny runs, for smoke tests")
     bench.set_defaults(run=_bench)
+
+    view = sub.add_parser("view", help="watch a suite episode in meshcat (live and/or HTML)")
+    view.add_argument("domain")
+    view.add_argument("task")
+    view.add_argument("--policy", default="heuristic", help="random or heuristic")
+    view.add_argument("--seed", type=int, default=0)
+    view.add_argument("--duration", type=float, help="simulated seconds (default: episode)")
+    view.add_argument("--record", metavar="FILE.html", help="write an animated HTML file")
+    view.add_argument("--no-server", action="store_true", help="record only, no live viewer")
+    view.add_argument("--speed", type=float, default=1.0, help="live playback x real time")
+    view.set_defaults(run=_view)
 
     build = sub.add_parser("build-plugin", help="build the hut.aero MuJoCo plugin")
     build.add_argument("--force", action="store_true", help="rebuild even if cached")

@@ -75,3 +75,24 @@ def test_bench_autopilot_quick():
         (m, a) for m in ("single", "batch") for a in (True, False)}
     assert all(c["aircraft_seconds_per_second"] > 0 for c in result["cases"])
     assert "with/without autopilot" in bench.format_autopilot(result)
+
+
+@pytest.mark.parametrize("domain, task", [("flocking", "follow"), ("pathplan", "navigate"),
+                                          ("mission", "hut")])
+def test_view_records_an_animated_html(tmp_path, capsys, domain, task):
+    record = tmp_path / "episode.html"
+    assert cli.main(["view", domain, task, "--no-server", "--duration", "3",
+                     "--record", str(record)]) == 0
+    assert "decisions" in capsys.readouterr().out
+    html = record.read_text()
+    assert html.startswith("<!DOCTYPE html>") or "<html" in html[:500]
+    assert len(html) > 50_000
+
+
+def test_bench_suites_quick():
+    result = bench.suites(quick=True, progress=False)
+    assert {(r["domain"], r["task"]) for r in result["rows"]} >= {("flocking", "follow"),
+                                                                  ("pathplan", "navigate"),
+                                                                  ("mission", "hut")}
+    assert result["situation_map_ms"] > 0
+    assert "follower-seconds" in bench.format_suites(result)

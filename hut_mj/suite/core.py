@@ -62,7 +62,7 @@ class World:
         return self.names.index(name)
 
     def rows(self, field: str) -> np.ndarray:
-        return self.loop._rows(field)
+        return self.loop.rows(field)
 
     # ------------------------------------------------------------------ reading
 
