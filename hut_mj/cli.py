@@ -6,6 +6,8 @@
     hut identify [AIRFRAME ...]                 re-identify the reduced kinematic models
     hut bench physics|autopilot|suites [--json] throughput benchmarks
     hut view DOMAIN TASK [--policy P] [--record FILE.html]   watch a suite episode in meshcat
+    hut plan [--domain hut] [--out DIR]         HTN plan: tree (DOT/SVG), Gantt, cost summary
+    hut bench planner [--json]                  planner time and nodes, against GTPyhop
     hut build-plugin [--force]                  (re)build the hut.aero plugin, print its path
 """
 
@@ -109,7 +111,8 @@ def _build_plugin(args: argparse.Namespace) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="hut", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="hut", description=__doc__.split("\n\n")[0],
+                                epilog="also: `hut plan --help`, `hut bench planner --help`")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     demo = sub.add_parser("demo", help="fly the three airframes and compare with flight mechanics")
@@ -166,6 +169,16 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    # the planner's commands keep their own argument parsers (planner/cli.py)
+    if argv[:1] == ["plan"]:
+        from planner.cli import plan_main
+
+        return plan_main(argv[1:])
+    if argv[:2] == ["bench", "planner"]:
+        from planner.cli import bench_main
+
+        return bench_main(argv[2:])
     args = parser().parse_args(argv)
     try:
         return args.run(args)

@@ -1,2 +1,89 @@
 """The HATP-style HTN task planner, the interdependence analysis of coactive design, the HUT
-domain, social rules, plan rendering and the mixed-initiative arbiter."""
+domain, social rules, plan rendering and the mixed-initiative arbiter.
+
+The explainable planner (issue 6):
+
+* :mod:`planner.lang` - the domain language (entities with static/dynamic, atomic/set
+  attributes; methods with goals, preconditions and ordered subtasks; actions with
+  preconditions, effects, cost and duration functions);
+* :mod:`planner.problem` - problems (facts, top task) and world states;
+* :mod:`planner.search` - the search (plan tree, timed per-agent streams, causal links,
+  branch and bound over cost plus social rules, k best, bounds on nodes or time);
+* :mod:`planner.social` - social rules as weighted, pluggable penalties;
+* :mod:`planner.replan` - replanning from a changed state keeping what was done;
+* :mod:`planner.ia` - the interdependence-analysis table (coactive design);
+* :mod:`planner.hut` - the paper's human-UAVs teamwork mission;
+* :mod:`planner.render` - DOT/SVG plan trees, Gantt action streams, text and JSON;
+* :mod:`planner.gtpyhop_bridge`, :mod:`planner.bench` - the GTPyhop reference and benchmark;
+* :mod:`planner.cli` - ``hut plan`` and ``hut bench planner``.
+"""
+
+from planner.errors import (
+    AttributeKindError,
+    CyclicOrderingError,
+    DomainError,
+    NoApplicableDecompositionError,
+    NoPlanFoundError,
+    PlannerError,
+    StaticAttributeWriteError,
+    UndefinedAttributeError,
+    UndefinedEntityError,
+    UndefinedTaskError,
+)
+from planner.ia import Colour, IACell, IATable
+from planner.lang import (
+    Action,
+    AllOf,
+    Among,
+    AnyOf,
+    Assign,
+    Attr,
+    Check,
+    Decrease,
+    Domain,
+    Eq,
+    ForEach,
+    Ge,
+    Gt,
+    IAUse,
+    In,
+    Increase,
+    Insert,
+    Le,
+    Lt,
+    Method,
+    Ne,
+    Not,
+    NotIn,
+    Remove,
+    Subtask,
+    Task,
+    Update,
+    dynamic,
+    dynamic_set,
+    static,
+    static_set,
+)
+from planner.plan import CausalLink, Plan, PlannedAction, validate_plan
+from planner.problem import Problem, StateChange, WorldState
+from planner.replan import replan
+from planner.search import Planner, PlanningResult, SearchConfig, plan
+from planner.social import (
+    EffortBalance,
+    Intricacy,
+    SocialRule,
+    SocialRules,
+    UndesirableSequence,
+    WastedTime,
+)
+
+__all__ = [
+    "Action", "AllOf", "Among", "AnyOf", "Assign", "Attr", "AttributeKindError", "CausalLink", "Check",
+    "Colour", "CyclicOrderingError", "Decrease", "Domain", "DomainError", "EffortBalance", "Eq", "ForEach",
+    "Ge", "Gt", "IACell", "IATable", "IAUse", "In", "Increase", "Insert", "Intricacy", "Le", "Lt", "Method",
+    "Ne", "NoApplicableDecompositionError", "NoPlanFoundError", "Not", "NotIn", "Plan", "PlannedAction",
+    "Planner", "PlannerError", "PlanningResult", "Problem", "Remove", "SearchConfig", "SocialRule",
+    "SocialRules", "StateChange", "StaticAttributeWriteError", "Subtask", "Task", "UndefinedAttributeError",
+    "UndefinedEntityError", "UndefinedTaskError", "UndesirableSequence", "Update", "WastedTime",
+    "WorldState", "dynamic", "dynamic_set", "plan", "replan", "static", "static_set", "validate_plan",
+]

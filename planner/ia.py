@@ -119,6 +119,10 @@ class IACell:
         return self.support_capacity if self.support_capacity is not None else DEFAULT_CAPACITY[self.supporter]
 
 
+#: The cell of a member a row leaves out: red as performer and as supporter.
+NO_CAPABILITY = IACell()
+
+
 def cell(performer: str = "red", supporter: str = "red", capacity: float | None = None,
          support_capacity: float | None = None) -> IACell:
     """Shorthand for :class:`IACell` with colour names.
@@ -270,7 +274,7 @@ class IATable:
         Returns:
             The cell.
         """
-        return self.subtask(subtask).cells.get(self.column_for(agent, view), IACell())
+        return self.subtask(subtask).cells.get(self.column_for(agent, view), NO_CAPABILITY)
 
     def may_perform(self, subtask: str, agent: str, view: "StateView", supported: bool) -> str | None:
         """Tell whether an agent may perform a subtask.

@@ -874,12 +874,15 @@ class Task:
             ``lower_bound(view, binding)``; it must not exceed the cost of achieving the task
             from the state where the task instance is created or any later one. Used to prune
             the search; ``None`` means 0.
+        dynamic_bound: Re-evaluate ``lower_bound`` on every search node (for bounds that grow
+            as the state changes); it must then not exceed the cost from the node's state.
         description: Free text for documentation.
     """
 
     name: str
     params: dict[str, str] = field(default_factory=dict)
     lower_bound: NumberOrFunction | None = None
+    dynamic_bound: bool = False
     description: str = ""
 
 
@@ -1013,18 +1016,18 @@ class Method:
 
 @dataclass
 class CompiledIAUse:
-    """An IA annotation resolved to variable/parameter names.
+    """An IA annotation with its terms compiled.
 
     Attributes:
         subtask: IA subtask name.
-        performer: Parameter or variable name of the performer.
-        supporters: Parameter or variable names of the supporters.
+        performer: Term giving the performing agent.
+        supporters: Terms giving the supporting agents.
         stage: Index of the last variable it needs (``-1``: only task parameters).
     """
 
     subtask: str
-    performer: str
-    supporters: tuple[str, ...]
+    performer: CompiledTerm
+    supporters: tuple[CompiledTerm, ...]
     stage: int
 
 
@@ -1390,19 +1393,22 @@ class CompiledDomain:
         return max(stages) if stages else -1
 
     def _compile_ia(self, use: IAUse, context: CompileContext, variables: list[str]) -> CompiledIAUse:
-        names = []
-        for term in (use.performer,) + tuple(use.supporters):
-            if not (isinstance(term, str) and term.startswith("?") and "." not in term):
-                raise DomainError(f"{context.owner}: IA performer/supporter must be '?name', got {term!r}")
-            name = term[1:]
-            if name not in context.params:
-                raise UndefinedParameterError(
-                    f"{context.owner}: IA term {term!r} is not a parameter or variable"
-                    f"{did_you_mean(name, context.params)}"
+        terms = []
+        for spec in (use.performer,) + tuple(use.supporters):
+            if not (isinstance(spec, str) and spec.startswith("?")):
+                raise DomainError(
+                    f"{context.owner}: IA performer/supporter must be a term such as '?a' or "
+                    f"'?f.scout', got {spec!r}"
                 )
-            names.append(name)
+            term = CompiledTerm(spec, context)
+            if term.value_type in self.types and not self.types[term.value_type].is_agent:
+                raise DomainError(
+                    f"{context.owner}: IA term {spec!r} has type {term.value_type}, which is not an agent type"
+                )
+            terms.append(term)
+        names = set().union(*(term.params for term in terms))
         stage = max((variables.index(name) for name in names if name in variables), default=-1)
-        return CompiledIAUse(use.subtask, names[0], tuple(names[1:]), stage)
+        return CompiledIAUse(use.subtask, terms[0], tuple(terms[1:]), stage)
 
     def _compile_subtasks(self, method: Method, context: CompileContext) -> list[SubtaskTemplate]:
         owner = f"method {method.name}"

@@ -40,7 +40,7 @@ def format_time(value: float) -> str:
     return f"{value:.0f}" if abs(value - round(value)) < 1e-6 else f"{value:.1f}"
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class PlannedAction:
     """One action of a plan, placed on its agents' streams.
 
@@ -82,7 +82,7 @@ class PlannedAction:
         return self.end - self.start
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class CausalLink:
     """Action ``producer`` wrote facts that action ``consumer`` read.
 

@@ -130,13 +130,22 @@ class StateView:
         reads: Set that collects the dynamic keys read, or ``None`` not to record.
     """
 
-    __slots__ = ("schema", "_dynamic", "_static", "reads")
+    __slots__ = ("schema", "_dynamic", "_static", "reads", "_memo")
 
     def __init__(self, schema: StateSchema, dynamic: dict[Key, Any], reads: set[Key] | None = None) -> None:
         self.schema = schema
         self._dynamic = dynamic
         self._static = schema.static
         self.reads = reads
+        self._memo: dict[Any, Any] | None = None
+
+    @property
+    def memo(self) -> dict[Any, Any]:
+        """Scratch space for values derived from this view's state (e.g. by lower-bound
+        functions that share work); valid while the view lives."""
+        if self._memo is None:
+            self._memo = {}
+        return self._memo
 
     def get(self, entity: str, attribute: str) -> Any:
         """Return ``entity.attribute``.

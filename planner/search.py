@@ -13,13 +13,16 @@ The planner is a forward, state-based HTN search in the style of HATP and SHOP:
   parallel wherever links and orderings allow.
 * The objective is action cost plus weighted social-rule penalties. Depth-first branch and
   bound keeps the ``k`` best complete plans; a partial plan is pruned when its action cost,
-  its monotone penalties so far and the admissible lower bounds of its pending tasks reach the
-  k-th best total. Children are explored cheapest bound first. ``optimise=False`` returns the
-  first plan found in declaration order instead (what GTPyhop does).
+  its monotone penalties so far, the admissible lower bounds of its pending tasks and the
+  partial bounds of non-monotone rules reach the k-th best total. Forced steps (one
+  successor) are followed before siblings are compared, and children are explored cheapest
+  bound first. ``optimise=False`` returns the first plan in declaration order instead (what
+  GTPyhop does).
 * Interchangeable units declared in the problem (``Problem.declare_interchangeable``) are
   explored once while swapping them provably leaves the search state unchanged.
 * The search stops at ``max_nodes`` expansions or ``time_limit_s`` seconds (anytime: the best
-  plans found so far are returned, marked not proved optimal).
+  plans found so far are returned, marked not proved optimal; if no plan was found by then, the
+  first plan in declaration order is returned).
 """
 
 from __future__ import annotations
@@ -44,6 +47,8 @@ from planner.social import SocialRule, SocialRules, StepContext, score_plan
 
 _INFINITY = math.inf
 _TOLERANCE = 1e-9
+#: Least node budget of the first-plan search run when a bound stops the optimisation early.
+_FALLBACK_NODES = 10_000
 
 
 @dataclass
@@ -59,15 +64,19 @@ class SearchConfig:
         time_limit_s: Bound on wall-clock seconds (``None``: unbounded). Not deterministic.
         interleaving: ``"leftmost"`` or ``"any"`` (see the module docstring).
         symmetry_pruning: Explore interchangeable units once while they are interchangeable.
+        lower_bounds: Use the domain's lower bounds (``Task.lower_bound``, ``Action.min_cost``)
+            and the rules' partial bounds for pruning; switch off to check that a domain's
+            bounds are admissible (the optimum must not change, only the effort).
     """
 
     social: SocialRules | list[SocialRule] = field(default_factory=SocialRules)
     k_best: int = 1
     optimise: bool = True
-    max_nodes: int | None = 200_000
+    max_nodes: int | None = 100_000
     time_limit_s: float | None = None
     interleaving: Literal["leftmost", "any"] = "leftmost"
     symmetry_pruning: bool = True
+    lower_bounds: bool = True
 
     def rules(self) -> list[SocialRule]:
         """The social-rule objects this configuration uses."""
@@ -89,6 +98,8 @@ class SearchStats:
         seconds: Wall-clock time.
         exhausted: Whether the whole space was explored (the plans are then proved the best).
         limit_reached: ``"nodes"``, ``"time"`` or ``None``.
+        fallback_first_plan: Whether the bound stopped the optimisation before any plan and
+            the first plan in declaration order was returned instead.
     """
 
     nodes_expanded: int = 0
@@ -99,6 +110,7 @@ class SearchStats:
     seconds: float = 0.0
     exhausted: bool = False
     limit_reached: str | None = None
+    fallback_first_plan: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready data."""
@@ -161,23 +173,14 @@ class _Pending:
         return _Pending(self.id, self.key, self.name, self.args, preds, not_before, self.lb, self.is_action)
 
 
-@dataclass(frozen=True)
-class _Track:
-    """An agent's stream so far: when it is free, how many actions, its latest actions."""
+# An agent's stream so far, as a tuple ``(end, count, recent)``: when it is free, how many
+# actions it has, its latest actions (as many as the social rules look back).
+_Track = tuple[float, int, tuple[PlannedAction, ...]]
 
-    end: float
-    count: int
-    recent: tuple[PlannedAction, ...]
-
-
-@dataclass(frozen=True)
-class _AttrTime:
-    """Timing of one dynamic fact: its last writer and the readers since."""
-
-    writer: int
-    writer_end: float
-    readers_end: float
-    writer_agents: tuple[str, ...]
+# Timing of one dynamic fact, as a tuple ``(writer, writer_end, readers_end, writer_agents)``:
+# index of its last writer (-1: the initial state), when that write ended, when the last reader
+# since then ends, and the writer's agents.
+_AttrTime = tuple[int, float, float, tuple[str, ...]]
 
 
 @dataclass(frozen=True)
@@ -185,7 +188,7 @@ class _Decomposition:
     """Trail record of a decomposition (or of a goal found already achieved)."""
 
     task_id: int
-    method: str | None
+    method: tuple[str, tuple[tuple[str, Any], ...]] | None
     children: tuple[int, ...]
     ordering: tuple[tuple[int, int], ...]
     names: tuple[tuple[str, tuple[Any, ...]], ...]
@@ -195,15 +198,18 @@ class _Node:
     """A search node: state, pending network, schedule, costs and the trail to the root."""
 
     __slots__ = (
-        "dynamic", "agenda", "tracks", "times", "g", "penalties", "h", "trail", "n_actions",
-        "next_id", "depth", "cache",
+        "dynamic", "agenda", "tracks", "times", "g", "penalties", "social", "h", "hd", "hd_reads",
+        "trail", "n_actions", "next_id", "depth", "cache", "expanded", "effort", "extra",
     )
 
     def __init__(self) -> None:
         self.cache: dict[Any, Any] | None = None
+        self.expanded: list["_Node"] | None = None
+        self.extra: float | None = None  # partial bounds of non-monotone rules, once computed
 
-    def bound(self, weights: Sequence[float]) -> float:
-        return self.g + self.h + sum(w * p for w, p in zip(weights, self.penalties))
+    def bound(self) -> float:
+        """Action cost so far + weighted monotone penalties so far + pending lower bounds."""
+        return self.g + self.h + self.hd + self.social
 
 
 # --------------------------------------------------------------------------------------------
@@ -262,11 +268,34 @@ class Planner:
         self.monotone = [rule for rule in self.rules if rule.monotone]
         self.weights = [rule.weight for rule in self.monotone]
         self.history = max((rule.history for rule in self.rules), default=0)
+        self.dynamic_tasks = frozenset(
+            name for name, task in self.domain.tasks.items() if task.source.dynamic_bound and self.config.lower_bounds
+        )
+        self._prepare_bounds()
+        self._goals = self._prepare_goals()
+        self.partial_rules = [
+            rule for rule in self.rules
+            if self.config.lower_bounds and not rule.monotone and type(rule).partial_bound is not SocialRule.partial_bound
+        ]
+        self._effort = self._prepare_efforts()
+        self._ia_cache: dict[tuple[Any, ...], str | None] | None = (
+            {} if self.ia is not None and self._ia_depends_on_static_facts() else None
+        )
         self.symmetry = _Symmetry(problem, self.schema) if (
             self.config.symmetry_pruning
             and problem.interchangeable
             and all(rule.permutation_invariant for rule in self.rules)
         ) else None
+
+    def _ia_depends_on_static_facts(self) -> bool:
+        attribute = self.ia.member_attribute
+        if attribute is None:
+            return True
+        for entity_type in self.domain.types.values():
+            spec = entity_type.attributes.get(attribute)
+            if entity_type.is_agent and spec is not None and not spec.static:
+                return False
+        return True
 
     # -- public ----------------------------------------------------------------------------
 
@@ -286,24 +315,29 @@ class Planner:
         """
         started = time.perf_counter()
         self._stats = SearchStats()
-        self._failure: SearchFailure | None = None
         self._failure_records: list[tuple[Any, ...]] = []
         self._failure_depth = -1
         self._prefix = prefix
         root = self._root(prefix)
-        incumbents: list[tuple[float, int, Plan]] = []
-        seen_signatures: set[tuple[Any, ...]] = set()
-        stack = [root]
+        if not self.config.optimise:
+            return self._first_plans(root, started)
+        return self._branch_and_bound(root, started)
+
+    def _branch_and_bound(self, root: _Node, started: float) -> PlanningResult:
+        """Depth-first branch and bound keeping the ``k_best`` cheapest distinct plans."""
         config = self.config
+        stats = self._stats
         k = config.k_best
-        weights = self.weights
         deadline = None if config.time_limit_s is None else started + config.time_limit_s
         max_nodes = config.max_nodes
-        bound = _INFINITY
-        stats = self._stats
+        incumbents: list[tuple[float, int, Plan]] = []
+        seen_signatures: set[tuple[Any, ...]] = set()
+        bound = _INFINITY  # total cost of the k-th best plan so far
+        stack = [root]
+        iterations = 0
         while stack:
             node = stack.pop()
-            if config.optimise and node.bound(weights) >= bound - _TOLERANCE:
+            if self._prunable(node, bound):
                 stats.nodes_pruned += 1
                 continue
             if not node.agenda:
@@ -316,46 +350,100 @@ class Planner:
                 incumbents.append((plan.cost.total, stats.plans_found, plan))
                 incumbents.sort(key=lambda item: (item[0], item[1]))
                 del incumbents[k:]
-                if not config.optimise and len(incumbents) >= k:
-                    break
                 if len(incumbents) >= k:
                     bound = incumbents[-1][0]
                 continue
             if max_nodes is not None and stats.nodes_expanded >= max_nodes:
                 stats.limit_reached = "nodes"
                 break
-            if deadline is not None and (stats.nodes_expanded & 127) == 0 and time.perf_counter() > deadline:
+            iterations += 1
+            if deadline is not None and (iterations & 63) == 0 and time.perf_counter() > deadline:
                 stats.limit_reached = "time"
                 break
-            stats.nodes_expanded += 1
-            children = self._expand(node)
-            stats.nodes_generated += len(children)
-            if config.optimise:
-                scored = []
-                for order, child in enumerate(children):
-                    child_bound = child.bound(weights)
-                    if child_bound >= bound - _TOLERANCE:
-                        stats.nodes_pruned += 1
-                        continue
-                    scored.append((child_bound, order, child))
-                scored.sort(key=lambda item: (item[0], item[1]))
-                stack.extend(child for _, _, child in reversed(scored))
+            if node.expanded is not None:
+                children, node.expanded = node.expanded, None
             else:
-                stack.extend(reversed(children))
+                stats.nodes_expanded += 1
+                children = self._expand(node)
+                stats.nodes_generated += len(children)
+            scored = []
+            for order, child in enumerate(children):
+                child = self._advance(child, bound)
+                if child is None:
+                    continue
+                if self._prunable(child, bound):
+                    stats.nodes_pruned += 1
+                    continue
+                scored.append((child.bound(), order, child))
+            scored.sort(key=lambda item: (item[0], item[1]))
+            stack.extend(child for _, _, child in reversed(scored))
         else:
             stats.exhausted = True
+        if not incumbents and stats.limit_reached is not None:
+            # The bound stopped the search before any plan: fall back to the first plan in
+            # declaration order (cheap, like GTPyhop), so a bounded search still answers.
+            stats.fallback_first_plan = True
+            extra = max(max_nodes or 0, _FALLBACK_NODES)
+            return self._first_plans(root, started, stats.nodes_expanded + extra)
         stats.seconds = time.perf_counter() - started
         if not incumbents:
             raise self._no_plan_error()
         plans = [plan for _, _, plan in incumbents]
         for rank, plan in enumerate(plans, start=1):
             plan.rank = rank
-        return PlanningResult(
-            plans=plans,
-            stats=stats,
-            optimal=config.optimise and stats.exhausted,
-            rules=self.rules,
-        )
+        return PlanningResult(plans=plans, stats=stats, optimal=stats.exhausted, rules=self.rules)
+
+    def _first_plans(self, root: _Node, started: float, max_nodes: int | None = -1) -> PlanningResult:
+        """Depth-first search in declaration order, children produced lazily; stops at the
+        first ``k_best`` plans (no optimisation), as GTPyhop's search does.
+
+        ``max_nodes`` overrides the configured node bound (``-1``: use it); the time bound
+        applies only to a search of its own, not to a fallback.
+        """
+        config = self.config
+        stats = self._stats
+        fallback = max_nodes != -1
+        max_nodes = config.max_nodes if max_nodes == -1 else max_nodes
+        deadline = None if (config.time_limit_s is None or fallback) else started + config.time_limit_s
+        plans: list[Plan] = []
+        seen: set[tuple[Any, ...]] = set()
+        stack: list[Any] = [root]
+        while stack:
+            top = stack[-1]
+            if isinstance(top, _Node):
+                stack.pop()
+                if not top.agenda:
+                    plan = self._complete(top)
+                    stats.plans_found += 1
+                    if plan.signature() not in seen:
+                        seen.add(plan.signature())
+                        plans.append(plan)
+                        if len(plans) >= config.k_best:
+                            break
+                    continue
+                if max_nodes is not None and stats.nodes_expanded >= max_nodes:
+                    stats.limit_reached = "nodes"
+                    break
+                if deadline is not None and (stats.nodes_expanded & 127) == 0 and time.perf_counter() > deadline:
+                    stats.limit_reached = "time"
+                    break
+                stats.nodes_expanded += 1
+                stack.append(self._iter_children(top))
+                continue
+            child = next(top, None)
+            if child is None:
+                stack.pop()
+                continue
+            stats.nodes_generated += 1
+            stack.append(child)
+        else:
+            stats.exhausted = not fallback
+        stats.seconds = time.perf_counter() - started
+        if not plans:
+            raise self._no_plan_error()
+        for rank, plan in enumerate(plans, start=1):
+            plan.rank = rank
+        return PlanningResult(plans=plans, stats=stats, optimal=False, rules=self.rules)
 
     # -- root --------------------------------------------------------------------------------
 
@@ -364,9 +452,10 @@ class Planner:
         node = _Node()
         if prefix is None:
             node.dynamic = self.problem.initial_state().dynamic
-            node.tracks = {agent: _Track(0.0, 0, ()) for agent in self.schema.agents}
+            node.tracks = {agent: (0.0, 0, ()) for agent in self.schema.agents}
             node.times = {}
             node.penalties = tuple(0.0 for _ in self.monotone)
+            node.social = 0.0
             node.g = 0.0
             node.n_actions = 0
             release = 0.0
@@ -375,6 +464,7 @@ class Planner:
             node.tracks = dict(prefix.tracks)
             node.times = dict(prefix.times)
             node.penalties = prefix.penalties
+            node.social = sum(w * p for w, p in zip(self.weights, prefix.penalties))
             node.g = prefix.cost
             node.n_actions = len(prefix.actions)
             release = prefix.release_time
@@ -382,18 +472,145 @@ class Planner:
         is_action = self.domain.is_action(name)
         top = _Pending(0, (0,), name, tuple(args), frozenset(), release, self._lower_bound(name, tuple(args), view), is_action)
         node.agenda = (top,)
+        node.effort = self._effort[name]
         node.h = top.lb
+        node.hd = self._dynamic_bound(node)
         node.trail = None
         node.next_id = 1
         node.depth = 0
         return node
 
+    def _prepare_bounds(self) -> None:
+        """For every task name: whether it is an action, and how to compute its lower bound
+        (``None`` when it is always 0)."""
+        self._is_action: dict[str, bool] = {name: True for name in self.domain.actions}
+        self._bound_of: dict[str, tuple[tuple[str, ...], Any] | None] = {}
+        enabled = self.config.lower_bounds
+        for name, action in self.domain.actions.items():
+            source = action.source
+            zero = source.min_cost in (None, 0, 0.0) and not (isinstance(source.cost, (int, float)) and source.cost)
+            self._bound_of[name] = None if zero or not enabled else (action.params, action.min_cost)
+        for name, task in self.domain.tasks.items():
+            self._is_action[name] = False
+            zero = task.source.lower_bound in (None, 0, 0.0) or name in self.dynamic_tasks
+            self._bound_of[name] = None if zero or not enabled else (task.params, task.lower_bound)
+
+    def _prepare_goals(self) -> dict[str, list[list[Any]]]:
+        """Per compound task, its methods' distinct goals (methods often share one)."""
+        goals: dict[str, list[list[Any]]] = {}
+        for name, task in self.domain.tasks.items():
+            seen: set[tuple[str, ...]] = set()
+            goals[name] = []
+            for method in task.methods:
+                if not method.goal:
+                    continue
+                key = tuple(condition.describe({}) for condition in method.goal)
+                if key not in seen:
+                    seen.add(key)
+                    goals[name].append(method.goal)
+        return goals
+
+    def _prepare_efforts(self) -> dict[str, float]:
+        """Upper bound, per task name, on the stream entries a task can still add (an action
+        adds one per agent; ForEach repeats count every entity of the member type; recursive
+        tasks are unbounded). Used by the partial bounds of non-monotone rules."""
+        efforts: dict[str, float] = {}
+        visiting: set[str] = set()
+
+        def effort(name: str) -> float:
+            if name in self.domain.actions:
+                efforts[name] = float(len(self.domain.actions[name].agents))
+                return efforts[name]
+            if name in efforts:
+                return efforts[name]
+            if name in visiting:
+                return _INFINITY
+            visiting.add(name)
+            best = 0.0
+            for method in self.domain.tasks[name].methods:
+                total = 0.0
+                for template in method.subtasks:
+                    repeat = 1.0
+                    if template.foreach is not None:
+                        over = template.foreach[1]
+                        member_type = over if isinstance(over, str) else over.value_type
+                        repeat = float(len(self.schema.by_type[member_type])) if member_type in self.schema.by_type else _INFINITY
+                    total += repeat * effort(template.task)
+                best = max(best, total)
+            visiting.discard(name)
+            efforts[name] = best
+            return best
+
+        for name in list(self.domain.actions) + list(self.domain.tasks):
+            effort(name)
+        return efforts
+
+    def _effort_of(self, agenda: tuple[_Pending, ...]) -> float:
+        return sum(self._effort[pending.name] for pending in agenda)
+
+    def _prunable(self, node: _Node, bound: float) -> bool:
+        """Whether ``node`` cannot lead to a plan cheaper than ``bound``."""
+        cheap = node.g + node.h + node.hd + node.social
+        if cheap >= bound - _TOLERANCE:
+            return True
+        if not self.partial_rules or bound == _INFINITY:
+            return False
+        extra = node.extra
+        if extra is None:
+            tracks = node.tracks
+            counts = [tracks[agent][1] for agent in self.schema.agents]
+            extra = node.extra = sum(rule.weight * rule.partial_bound(counts, node.effort) for rule in self.partial_rules)
+        return cheap + extra >= bound - _TOLERANCE
+
     def _lower_bound(self, name: str, args: tuple[Any, ...], view: StateView) -> float:
-        if name in self.domain.actions:
-            action = self.domain.actions[name]
-            return float(action.min_cost(view, dict(zip(action.params, args))))
-        task = self.domain.tasks[name]
-        return float(task.lower_bound(view, dict(zip(task.params, args))))
+        bounder = self._bound_of[name]
+        if bounder is None:
+            return 0.0
+        params, function = bounder
+        return float(function(view, dict(zip(params, args))))
+
+    def _dynamic_bound(self, node: _Node) -> float:
+        """Sum of the re-evaluated bounds of the node's dynamic-bound tasks; also records in
+        ``node.hd_reads`` the facts they read, so a child whose action writes none of them can
+        reuse the sum."""
+        node.hd_reads = frozenset()
+        if not self.dynamic_tasks:
+            return 0.0
+        reads: set[Key] = set()
+        view = None
+        total = 0.0
+        for pending in node.agenda:
+            if pending.name in self.dynamic_tasks:
+                if view is None:
+                    view = StateView(self.schema, node.dynamic, reads)
+                task = self.domain.tasks[pending.name]
+                total += float(task.lower_bound(view, dict(zip(task.params, pending.args))))
+        node.hd_reads = frozenset(reads)
+        return total
+
+    def _advance(self, node: _Node, bound: float) -> _Node | None:
+        """Follow forced moves (a single successor) from ``node`` so that its bound includes
+        the costs they are sure to add, stopping at the first real choice (whose successors
+        are kept on the node); returns ``None`` for a dead end."""
+        stats = self._stats
+        max_nodes = self.config.max_nodes
+        while node.agenda:
+            if self._prunable(node, bound):
+                return node
+            if max_nodes is not None and stats.nodes_expanded >= max_nodes:
+                return node
+            if self.config.interleaving != "leftmost":
+                return node
+            stats.nodes_expanded += 1
+            successors = self._expand(node)
+            stats.nodes_generated += len(successors)
+            if not successors:
+                return None
+            if len(successors) > 1:
+                node.expanded = successors  # a real choice: keep the work for when it is popped
+                return node
+            node = successors[0]
+        return node
 
     # -- expansion ---------------------------------------------------------------------------
 
@@ -459,75 +676,94 @@ class Planner:
         tracks = node.tracks
         start = pending.not_before
         for agent in agents:
-            if tracks[agent].end > start:
-                start = tracks[agent].end
+            agent_end = tracks[agent][0]
+            if agent_end > start:
+                start = agent_end
         producers: dict[int, list[Key]] = {}
         producer_agents: dict[int, tuple[str, ...]] = {}
         for key in reads:
             record = times.get(key)
             if record is not None:
-                if record.writer_end > start:
-                    start = record.writer_end
-                if record.writer >= 0:
-                    producers.setdefault(record.writer, []).append(key)
-                    producer_agents[record.writer] = record.writer_agents
+                writer, writer_end = record[0], record[1]
+                if writer_end > start:
+                    start = writer_end
+                if writer >= 0:
+                    producers.setdefault(writer, []).append(key)
+                    producer_agents[writer] = record[3]
         for key in writes:
             record = times.get(key)
             if record is not None:
-                if record.readers_end > start:
-                    start = record.readers_end
-                if record.writer_end > start:
-                    start = record.writer_end
+                if record[2] > start:
+                    start = record[2]
+                if record[1] > start:
+                    start = record[1]
         end = start + duration
         index = node.n_actions
         planned = PlannedAction(index, pending.name, pending.args, agents, start, end, cost, pending.id)
-        agent_set = set(agents)
-        links = tuple(
-            CausalLink(
-                producer,
-                index,
-                tuple(sorted(f"{e}.{a}" for e, a in keys)),
-                not (agent_set & set(producer_agents[producer])),
+        if producers:
+            agent_set = set(agents)
+            links = tuple(
+                CausalLink(
+                    producer,
+                    index,
+                    tuple(sorted(f"{e}.{a}" for e, a in keys)),
+                    agent_set.isdisjoint(producer_agents[producer]),
+                )
+                for producer, keys in sorted(producers.items())
             )
-            for producer, keys in sorted(producers.items())
-        )
+        else:
+            links = ()
         new_times = dict(times)
         for key in reads:
             if key in writes:
                 continue
             record = new_times.get(key)
             if record is None:
-                new_times[key] = _AttrTime(-1, 0.0, end, ())
-            elif end > record.readers_end:
-                new_times[key] = _AttrTime(record.writer, record.writer_end, end, record.writer_agents)
+                new_times[key] = (-1, 0.0, end, ())
+            elif end > record[2]:
+                new_times[key] = (record[0], record[1], end, record[3])
+        written = (index, end, end, agents)
         for key in writes:
-            new_times[key] = _AttrTime(index, end, end, agents)
+            new_times[key] = written
         new_tracks = dict(tracks)
         gaps = {}
         previous = {}
+        history = self.history
         for agent in agents:
-            track = tracks[agent]
-            gaps[agent] = (start - track.end) if track.count else 0.0
-            previous[agent] = track.recent
-            recent = (track.recent + (planned,))[-self.history:] if self.history else ()
-            new_tracks[agent] = _Track(end, track.count + 1, recent)
+            agent_end, count, recent = tracks[agent]
+            gaps[agent] = (start - agent_end) if count else 0.0
+            previous[agent] = recent
+            new_tracks[agent] = (end, count + 1, (recent + (planned,))[-history:] if history else ())
         if self.monotone:
             context = StepContext(planned, previous, gaps, links)
-            penalties = tuple(p + rule.step(context) for p, rule in zip(node.penalties, self.monotone))
+            penalties = []
+            social = node.social
+            for p, rule in zip(node.penalties, self.monotone):
+                step = rule.step(context)
+                penalties.append(p + step)
+                social += rule.weight * step
+            penalties = tuple(penalties)
         else:
             penalties = node.penalties
+            social = node.social
         child = _Node()
         child.dynamic = dynamic
         child.tracks = new_tracks
         child.times = new_times
         child.g = node.g + cost
         child.penalties = penalties
+        child.social = social
         child.h = node.h - pending.lb
         child.n_actions = index + 1
         child.next_id = node.next_id
         child.depth = node.depth + 1
         child.trail = ((planned, links), node.trail)
         child.agenda = self._finish_in_agenda(node.agenda, position, pending.id, end, ())
+        child.effort = node.effort - len(agents)
+        if writes.isdisjoint(node.hd_reads) and pending.name not in self.dynamic_tasks:
+            child.hd, child.hd_reads = node.hd, node.hd_reads
+        else:
+            child.hd = self._dynamic_bound(child)
         return child
 
     @staticmethod
@@ -553,25 +789,48 @@ class Planner:
     # -- methods -----------------------------------------------------------------------------
 
     def _decompose(self, node: _Node, position: int, pending: _Pending) -> list[_Node]:
+        return list(self._iter_decompose(node, position, pending))
+
+    def _iter_decompose(self, node: _Node, position: int, pending: _Pending):
+        """Yield the children of decomposing ``pending``, one per method and binding, lazily."""
         task = self.domain.tasks[pending.name]
         binding = dict(zip(task.params, pending.args))
         view = StateView(self.schema, node.dynamic)
-        for method in task.methods:
-            if method.goal and all(condition.holds(view, binding) for condition in method.goal):
-                return [self._achieved(node, position, pending, method)]
-        children: list[_Node] = []
+        for goal in self._goals[pending.name]:
+            if all(condition.holds(view, binding) for condition in goal):
+                yield self._achieved(node, position, pending)
+                return
+        produced = False
         attempts: list[tuple[Any, ...]] | None = [] if node.depth >= self._failure_depth else None
         for method in task.methods:
             for full in self._bindings(node, task, method, binding, view, attempts):
-                children.append(self._instantiate(node, position, pending, method, full, view))
-        if not children and attempts is not None:
+                produced = True
+                yield self._instantiate(node, position, pending, method, full, view)
+        if not produced and attempts is not None:
             self._record_failure(node.depth, pending, True, attempts, node.dynamic)
-        return children
 
-    def _achieved(self, node: _Node, position: int, pending: _Pending, method: CompiledMethod) -> _Node:
+    def _iter_children(self, node: _Node):
+        """Children of ``node`` produced one at a time (first-plan search)."""
+        if self.config.interleaving == "leftmost":
+            pending = node.agenda[0]
+            if pending.is_action:
+                child = self._apply_action(node, 0, pending)
+                if child is not None:
+                    yield child
+            else:
+                yield from self._iter_decompose(node, 0, pending)
+        else:
+            yield from self._expand(node)
+
+    def _achieved(self, node: _Node, position: int, pending: _Pending) -> _Node:
         child = self._copy_node(node)
         child.h = node.h - pending.lb
         child.agenda = self._finish_in_agenda(node.agenda, position, pending.id, pending.not_before, ())
+        child.effort = self._effort_of(child.agenda) if node.effort == _INFINITY else node.effort - self._effort[pending.name]
+        if pending.name in self.dynamic_tasks:
+            child.hd = self._dynamic_bound(child)
+        else:
+            child.hd, child.hd_reads = node.hd, node.hd_reads
         child.trail = (_Decomposition(pending.id, None, (), (), ()), node.trail)
         return child
 
@@ -582,6 +841,7 @@ class Planner:
         child.times = node.times
         child.g = node.g
         child.penalties = node.penalties
+        child.social = node.social
         child.n_actions = node.n_actions
         child.next_id = node.next_id
         child.depth = node.depth + 1
@@ -628,11 +888,14 @@ class Planner:
         last = index == len(method.variables) - 1
         conditions = method.stage_conditions[index + 1]
         ia_uses = method.stage_ia[index + 1]
+        symmetry = self.symmetry
+        units = symmetry.unit_of if symmetry is not None else {}
         for candidate in candidates:
-            binding.pop(name, None)
-            if self.symmetry is not None and self.symmetry.is_redundant(node, candidate, candidates, binding):
-                self._stats.symmetric_skipped += 1
-                continue
+            if candidate in units:
+                binding.pop(name, None)
+                if symmetry.is_redundant(node, candidate, candidates, binding):
+                    self._stats.symmetric_skipped += 1
+                    continue
             binding[name] = candidate
             reasons = self._ia_reasons(ia_uses, binding, view)
             if reasons:
@@ -679,14 +942,21 @@ class Planner:
         return reasons
 
     def _ia_reason(self, use, binding: dict[str, Any], view: StateView) -> str | None:
-        reason = self.ia.may_perform(use.subtask, binding[use.performer], view, supported=bool(use.supporters))
-        if reason is not None:
-            return reason
-        for supporter in use.supporters:
-            reason = self.ia.may_support(use.subtask, binding[supporter], view)
-            if reason is not None:
-                return reason
-        return None
+        performer = use.performer.evaluate(view, binding)
+        supporters = tuple(supporter.evaluate(view, binding) for supporter in use.supporters)
+        cache = self._ia_cache
+        key = (use.subtask, performer, supporters)
+        if cache is not None and key in cache:
+            return cache[key]
+        reason = self.ia.may_perform(use.subtask, performer, view, supported=bool(supporters))
+        if reason is None:
+            for supporter in supporters:
+                reason = self.ia.may_support(use.subtask, supporter, view)
+                if reason is not None:
+                    break
+        if cache is not None:
+            cache[key] = reason
+        return reason
 
     def _instantiate(
         self,
@@ -740,18 +1010,25 @@ class Planner:
                 ordering.append((pred, task_id))
             new_pending.append(
                 _Pending(task_id, pending.key + (offset,), name, args, frozenset(preds), pending.not_before, lb,
-                         self.domain.is_action(name))
+                         self._is_action[name])
             )
         child = self._copy_node(node)
         child.next_id = next_id + len(instances)
         child.h = node.h - pending.lb + lb_total
         rest = self._finish_in_agenda(node.agenda, position, pending.id, pending.not_before, tuple(children_ids))
         child.agenda = rest[:position] + tuple(new_pending) + rest[position:]
+        if node.effort == _INFINITY:
+            child.effort = self._effort_of(child.agenda)
+        else:
+            effort = self._effort
+            child.effort = node.effort - effort[pending.name] + sum(effort[name] for name, _, _ in instances)
+        if pending.name in self.dynamic_tasks or any(name in self.dynamic_tasks for name, _, _ in instances):
+            child.hd = self._dynamic_bound(child)
+        else:
+            child.hd, child.hd_reads = node.hd, node.hd_reads
         names = tuple((name, args) for name, args, _ in instances)
-        child.trail = (
-            _Decomposition(pending.id, _method_label(method, binding), tuple(children_ids), tuple(sorted(set(ordering))), names),
-            node.trail,
-        )
+        chosen = tuple((name, binding[name]) for name, _ in method.variables)
+        child.trail = (_Decomposition(pending.id, (method.name, chosen), tuple(children_ids), tuple(ordering), names), node.trail)
         return child
 
     # -- completion --------------------------------------------------------------------------
@@ -778,7 +1055,16 @@ class Planner:
         tree = self._build_tree(actions, decompositions)
         plan = Plan(actions=actions, links=links, tree=tree, root=0, agents=self.schema.agents)
         fill_tree_agents(plan)
-        return score_plan(plan, self.rules)
+        score_plan(plan, self.rules)
+        for rule, accumulated in zip(self.monotone, node.penalties):
+            final = plan.cost.rules[rule.name].raw
+            if abs(final - accumulated) > 1e-6 * max(1.0, abs(final)):
+                raise DomainError(
+                    f"social rule {rule.name!r} is declared monotone but its step() increments add up to "
+                    f"{accumulated:g} while final() gives {final:g} for the same plan; make step() return "
+                    f"the penalty each appended action adds, or declare the rule monotone = False"
+                )
+        return plan
 
     def _build_tree(self, actions: list[PlannedAction], decompositions: list[_Decomposition]) -> dict[int, TreeNode]:
         name, args = self.problem.task  # type: ignore[misc]
@@ -788,9 +1074,12 @@ class Planner:
             if record.method is None:
                 node.kind = "achieved"
                 continue
-            node.method = record.method
+            method_name, chosen = record.method
+            node.method = method_name if not chosen else (
+                method_name + "[" + ", ".join(f"?{name}={value}" for name, value in chosen) + "]"
+            )
             node.children = list(record.children)
-            node.ordering = list(record.ordering)
+            node.ordering = sorted(set(record.ordering))
             for child_id, (child_name, child_args) in zip(record.children, record.names):
                 tree[child_id] = TreeNode(
                     child_id, child_name, child_args,
@@ -859,13 +1148,6 @@ class Planner:
         return FailedAttempt(f"{name}({shown})", tuple(unmet))
 
 
-def _method_label(method: CompiledMethod, binding: dict[str, Any]) -> str:
-    if not method.variables:
-        return method.name
-    chosen = ", ".join(f"?{name}={binding[name]}" for name, _ in method.variables)
-    return f"{method.name}[{chosen}]"
-
-
 # --------------------------------------------------------------------------------------------
 # Symmetry
 # --------------------------------------------------------------------------------------------
@@ -897,13 +1179,22 @@ class _Symmetry:
             )
             for entity, type_name in schema.entity_types.items()
         }
+        unit_types = {schema.entity_types[e] for units in self.groups for unit in units for e in unit}
+        # Dynamic facts whose value may name a swapped entity (they must be fixed by a swap).
+        self.reference_keys: tuple[Key, ...] = tuple(
+            (entity, attribute)
+            for entity, type_name in schema.entity_types.items()
+            for attribute, spec in schema.domain.types[type_name].attributes.items()
+            if not spec.static and (spec.value_type in unit_types or spec.value_type == "any")
+        )
 
     @staticmethod
     def _map(value: Any, mapping: dict[str, str]) -> Any:
+        """Apply a swap to a value (entity names inside sets and tuples too)."""
         if isinstance(value, str):
             return mapping.get(value, value)
         if isinstance(value, frozenset):
-            return frozenset(mapping.get(v, v) if isinstance(v, str) else v for v in value)
+            return frozenset(_Symmetry._map(v, mapping) for v in value)
         if isinstance(value, tuple):
             return tuple(_Symmetry._map(v, mapping) for v in value)
         return value
@@ -949,38 +1240,37 @@ class _Symmetry:
 
     def _check(self, node: _Node, mapping: dict[str, str]) -> bool:
         for pending in node.agenda:
-            if self._map(pending.args, mapping) != pending.args:
-                return False
+            for arg in pending.args:
+                if arg in mapping:
+                    return False
         tracks = node.tracks
+        acted = False
         for agent in mapping:
             if agent in tracks:
                 a, b = tracks[agent], tracks[mapping[agent]]
-                if a.end != b.end or a.count != b.count or tuple(x.name for x in a.recent) != tuple(x.name for x in b.recent):
+                if a[0] != b[0] or a[1] != b[1] or tuple(x.name for x in a[2]) != tuple(x.name for x in b[2]):
                     return False
+                acted = acted or a[1] > 0
         dynamic = node.dynamic
+        times = node.times
+        map_value = self._map
         for entity, image in mapping.items():
             for attribute in self.entity_keys.get(entity, ()):
-                if dynamic.get((image, attribute), _MISSING) != self._map(dynamic.get((entity, attribute), _MISSING), mapping):
+                if dynamic.get((image, attribute), _MISSING) != map_value(dynamic.get((entity, attribute), _MISSING), mapping):
                     return False
-                ta, tb = node.times.get((entity, attribute)), node.times.get((image, attribute))
+                ta, tb = times.get((entity, attribute)), times.get((image, attribute))
                 if (ta is None) != (tb is None):
                     return False
-                if ta is not None and (
-                    ta.writer_end != tb.writer_end
-                    or ta.readers_end != tb.readers_end
-                    or self._map(ta.writer_agents, mapping) != tb.writer_agents
-                ):
+                if ta is not None and (ta[1] != tb[1] or ta[2] != tb[2] or map_value(ta[3], mapping) != tb[3]):
                     return False
-        for (entity, attribute), value in dynamic.items():
-            if entity in mapping:
-                continue
-            if self._map(value, mapping) != value:
+        for key in self.reference_keys:
+            if key[0] not in mapping and map_value(dynamic.get(key, _MISSING), mapping) != dynamic.get(key, _MISSING):
                 return False
-        for (entity, attribute), record in node.times.items():
-            if entity in mapping:
-                continue
-            if self._map(record.writer_agents, mapping) != record.writer_agents:
-                return False
+        if acted:
+            # Facts of other entities last written by a swapped agent would link differently.
+            for (entity, attribute), record in times.items():
+                if entity not in mapping and map_value(record[3], mapping) != record[3]:
+                    return False
         return True
 
 

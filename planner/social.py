@@ -15,6 +15,7 @@ Built-in rules (the paper's four):
 
 from __future__ import annotations
 
+import heapq
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -26,7 +27,7 @@ if TYPE_CHECKING:
     from planner.plan import CausalLink, Plan, PlannedAction
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class StepContext:
     """What a monotone rule sees when one action is appended to a partial plan.
 
@@ -89,6 +90,20 @@ class SocialRule:
         """
         raise NotImplementedError
 
+    def partial_bound(self, counts: Sequence[int], remaining: float) -> float:
+        """Lower bound on :meth:`final` for every completion of a partial plan (non-monotone
+        rules may implement it to let the search prune; the default, 0, is always valid).
+
+        Args:
+            counts: Actions per agent so far, one entry per agent of the problem.
+            remaining: Upper bound on the stream entries still to come (a joint action counts
+                once per agent); may be ``math.inf``.
+
+        Returns:
+            A raw penalty no completion can go below.
+        """
+        return 0.0
+
     def describe(self) -> str:
         """One line saying what the rule penalises."""
         return self.__doc__.strip().splitlines()[0] if self.__doc__ else self.name
@@ -123,6 +138,33 @@ class EffortBalance(SocialRule):
             return 0.0
         mean = sum(counts) / len(counts)
         return math.sqrt(sum((count - mean) ** 2 for count in counts) / len(counts))
+
+    def partial_bound(self, counts: Sequence[int], remaining: float) -> float:
+        """Least standard deviation reachable by adding at most ``remaining`` actions anywhere.
+
+        Adding an action to the least busy agent is the best single step; the minimum over the
+        first ``0 .. remaining`` such steps is a lower bound (0 as soon as ``remaining`` could
+        even every count out).
+        """
+        n = len(counts)
+        if n == 0:
+            return 0.0
+        top = max(counts)
+        gap = top * n - sum(counts)
+        if remaining >= gap:
+            return 0.0
+        values = sorted(counts)
+        total = float(sum(values))
+        squares = float(sum(v * v for v in values))
+        best = squares / n - (total / n) ** 2
+        heap = list(values)
+        for _ in range(int(remaining)):
+            smallest = heapq.heappop(heap)
+            heapq.heappush(heap, smallest + 1)
+            total += 1.0
+            squares += 2.0 * smallest + 1.0
+            best = min(best, squares / n - (total / n) ** 2)
+        return math.sqrt(max(best, 0.0))
 
 
 class Intricacy(SocialRule):

@@ -96,3 +96,9 @@ def test_bench_suites_quick():
                                                                   ("mission", "hut")}
     assert result["situation_map_ms"] > 0
     assert "follower-seconds" in bench.format_suites(result)
+
+
+def test_hut_plan_and_bench_planner_are_wired(tmp_path, capsys):
+    assert cli.main(["plan", "--out", str(tmp_path), "--quiet", "--first"]) == 0
+    assert (tmp_path / "plan_tree.dot").is_file() and (tmp_path / "action_streams.png").is_file()
+    assert cli.main(["plan", "--domain", "nowhere"]) == 2

@@ -1,0 +1,194 @@
+"""Command-line entry points: ``hut plan`` and ``hut bench planner``.
+
+``plan_main`` and ``bench_main`` take the arguments after the command words and return an exit
+status, so ``hut_mj.cli`` can wire them in; ``python -m planner plan ...`` and
+``python -m planner bench ...`` run them directly.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from planner.atomic import atomic_write_text
+from planner.errors import DomainError, PlannerError
+from planner.social import SocialRules
+
+DOMAINS = ("hut",)
+
+
+def _weight(text: str) -> tuple[str, float]:
+    name, separator, value = text.partition("=")
+    if not separator:
+        raise argparse.ArgumentTypeError(f"weight {text!r} must look like NAME=VALUE, e.g. wasted_time=0.5")
+    try:
+        return name.strip(), float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"weight {text!r}: {value!r} is not a number") from None
+
+
+def _plan_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="hut plan",
+        description="Plan a mission with the explainable HTN planner and write the plan tree (DOT/SVG), "
+        "the action streams (Gantt PNG), a text summary with the cost breakdown and JSON.",
+    )
+    parser.add_argument("--domain", choices=DOMAINS, default="hut", help="planning domain (default: hut)")
+    parser.add_argument("--out", type=Path, default=Path("plan_out"), help="output directory (default: plan_out)")
+    parser.add_argument("--aircraft", type=int, default=5, help="team size, a multiple of 5 (default: 5)")
+    parser.add_argument("--k", type=int, default=1, help="number of best plans to keep and compare (default: 1)")
+    parser.add_argument("--max-nodes", type=int, default=None, help="node bound of the search (default: 100000)")
+    parser.add_argument("--time-limit", type=float, default=None, help="time bound in seconds (not deterministic)")
+    parser.add_argument("--first", action="store_true", help="return the first plan found (no optimisation)")
+    parser.add_argument("--no-social", action="store_true", help="minimise action cost only (no social rules)")
+    parser.add_argument("--weight", type=_weight, action="append", default=[],
+                        help="social-rule weight NAME=VALUE (wasted_time, effort_balance, intricacy); repeatable")
+    parser.add_argument("--lose", action="append", default=[], metavar="AIRCRAFT", help="replan after losing this aircraft")
+    parser.add_argument("--comm-fail", action="append", default=[], metavar="AIRCRAFT",
+                        help="replan after a communication failure on this aircraft")
+    parser.add_argument("--destroyed", action="append", default=[], metavar="TARGET",
+                        help="replan after finding this target already destroyed")
+    parser.add_argument("--at", type=float, default=None,
+                        help="time of the events (default: a third of the first plan's makespan)")
+    parser.add_argument("--no-svg", action="store_true", help="do not run Graphviz even if it is installed")
+    parser.add_argument("--show-ia", action="store_true", help="print the IA table in the terminal")
+    parser.add_argument("--no-color", action="store_true", help="no ANSI colours in the terminal IA table")
+    parser.add_argument("--quiet", action="store_true", help="print only the output paths")
+    return parser
+
+
+def _parse(parser: argparse.ArgumentParser, argv: Sequence[str]) -> argparse.Namespace | int:
+    try:
+        return parser.parse_args(list(argv))
+    except SystemExit as exit_:  # --help or a usage error: argparse already printed why
+        return int(exit_.code or 0)
+
+
+def plan_main(argv: Sequence[str]) -> int:
+    """``hut plan [--domain hut] [--out DIR] ...``.
+
+    Args:
+        argv: Arguments after ``hut plan``.
+
+    Returns:
+        Exit status: 0 on success, 1 on a planning or domain error, 2 on a usage error.
+    """
+    args = _parse(_plan_parser(), argv)
+    if isinstance(args, int):
+        return args
+    from planner import hut
+    from planner.render import write_outputs
+    from planner.search import Planner, SearchConfig
+
+    try:
+        social = SocialRules.none() if args.no_social else hut.hut_social_rules()
+        if args.weight:
+            social = social.with_weights(**dict(args.weight))
+        config = SearchConfig(social=social, k_best=args.k, optimise=not args.first, time_limit_s=args.time_limit)
+        if args.max_nodes is not None:
+            config.max_nodes = args.max_nodes
+        problem = hut.build_problem(hut.HUTScenario(args.aircraft))
+        result = Planner(problem, config).plan()
+        title = f"HUT mission, {args.aircraft} aircraft"
+        files = write_outputs(result, args.out, title, problem, svg=not args.no_svg)
+        written = dict(files.paths)
+        events = _events(args, problem)
+        replanned = None
+        if events:
+            at_time = args.at if args.at is not None else round(result.best.makespan / 3.0, 1)
+            replanned = hut.replan_after(problem, result.best, at_time, events, config)
+            notes = [f"replanned at t={at_time:g} after: " + "; ".join(event.describe() for event in events)]
+            replan_files = write_outputs(
+                replanned, args.out, f"{title}: replanned at t={at_time:g}", problem, prefix="replan_",
+                notes=notes, svg=not args.no_svg,
+            )
+            written.update({f"replan_{key}": path for key, path in replan_files.paths.items()})
+    except PlannerError as error:
+        print(f"hut plan: {error}", file=sys.stderr)
+        return 1
+    if args.show_ia and problem.ia_table is not None:
+        print(problem.ia_table.to_terminal(color=not args.no_color))
+        print()
+    if not args.quiet:
+        print((args.out / "summary.txt").read_text(encoding="utf-8"))
+        if replanned is not None:
+            print((args.out / "replan_summary.txt").read_text(encoding="utf-8"))
+    for key, path in written.items():
+        print(f"{key}: {path}")
+    for note in files.notes:
+        print(f"note: {note}")
+    return 0
+
+
+def _events(args: argparse.Namespace, problem) -> list:
+    """The HUT events named on the command line, with their names checked.
+
+    Raises:
+        DomainError: Naming an unknown aircraft or target and the known ones.
+    """
+    from planner import hut
+    from planner.errors import did_you_mean
+
+    schema = problem.schema()
+    aircraft, targets = schema.by_type["Aircraft"], schema.by_type["Target"]
+
+    def check(name: str, known: Sequence[str], what: str) -> str:
+        if name not in known:
+            raise DomainError(f"unknown {what} {name!r}{did_you_mean(name, known)}; known: {', '.join(known)}")
+        return name
+
+    return (
+        [hut.AircraftLost(check(name, aircraft, "aircraft")) for name in args.lose]
+        + [hut.CommFailure(check(name, aircraft, "aircraft")) for name in args.comm_fail]
+        + [hut.TargetDestroyed(check(name, targets, "target")) for name in args.destroyed]
+    )
+
+
+def _bench_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="hut bench planner",
+        description="Planning time and nodes for the HUT domain at several team sizes, next to GTPyhop "
+        "(gtpyhop-core) solving the same decomposition without social rules, in the same run.",
+    )
+    parser.add_argument("--sizes", type=int, nargs="+", default=[5, 10, 20], help="team sizes (default: 5 10 20)")
+    parser.add_argument("--repeats", type=int, default=5, help="repeats per measurement, median reported (default: 5)")
+    parser.add_argument("--max-nodes", type=int, default=None, help="node bound of the full planner (default: 100000)")
+    parser.add_argument("--json", action="store_true", help="print the report as JSON instead of a table")
+    parser.add_argument("--out", type=Path, default=None, help="also write the JSON report to this file")
+    return parser
+
+
+def bench_main(argv: Sequence[str]) -> int:
+    """``hut bench planner [--json] ...``.
+
+    Args:
+        argv: Arguments after ``hut bench planner``.
+
+    Returns:
+        Exit status: 0 on success, 1 when GTPyhop is missing or planning fails, 2 on a usage
+        error.
+    """
+    args = _parse(_bench_parser(), argv)
+    if isinstance(args, int):
+        return args
+    from planner.bench import BenchConfig, format_table, run_benchmark
+
+    if args.repeats < 1:
+        print("hut bench planner: --repeats must be >= 1", file=sys.stderr)
+        return 2
+    config = BenchConfig(sizes=tuple(args.sizes), repeats=args.repeats)
+    if args.max_nodes is not None:
+        config.max_nodes = args.max_nodes
+    try:
+        report = run_benchmark(config)
+    except (PlannerError, DomainError) as error:
+        print(f"hut bench planner: {error}", file=sys.stderr)
+        return 1
+    text = json.dumps(report, indent=2)
+    if args.out is not None:
+        atomic_write_text(args.out, text + "\n")
+    print(text if args.json else format_table(report))
+    return 0
