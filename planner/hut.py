@@ -749,25 +749,109 @@ def _reconnoitre_bound(view, binding) -> float:
     return _entry_bound(view, place, own_sam) + dwell + _best_failure_cost(view, "search", threat)
 
 
-def _neutralise_bound(view, binding) -> float:
+def _identify_bound(view, binding) -> float:
+    """The identification of a target still to identify (the ``Identify`` share of
+    :func:`_neutralise_bound`)."""
     target = binding["t"]
-    if view.get(target, "assessed"):
+    if view.get(target, "assessed") or view.get(target, "destroyed") or view.get(target, "identified"):
+        return 0.0
+    place = view.get(target, "location")
+    own_sam = _own_sam_active(view, place, len(view.get(place, "targets")))
+    threat = _bound_threat(view, place, own_sam)
+    return _min_risk(view) * threat * _costs(view).dwell + _best_failure_cost(view, "identify", threat)
+
+
+def _attack_bound(view, binding) -> float:
+    """The strike on a target still standing, and the jamming or suppression of its SAM (the
+    ``Attack`` share of :func:`_neutralise_bound`)."""
+    target = binding["t"]
+    if view.get(target, "assessed") or view.get(target, "destroyed"):
         return 0.0
     place = view.get(target, "location")
     costs = _costs(view)
     floor = _tables(view).site_floor[place]
-    risk = _min_risk(view)
-    bound = risk * floor * 2.0 * costs.dwell + _best_failure_cost(view, "assess", floor)
-    if not view.get(target, "destroyed"):
-        bound += costs.missile * view.get(target, "missiles_needed")
-        bound += risk * floor * costs.dwell + _best_failure_cost(view, "strike", floor)
-        if view.get(place, "defended"):
-            bound += min(1.0, costs.arm_missile)
-        if not view.get(target, "identified"):
-            own_sam = _own_sam_active(view, place, len(view.get(place, "targets")))
-            threat = _bound_threat(view, place, own_sam)
-            bound += risk * threat * costs.dwell + _best_failure_cost(view, "identify", threat)
+    bound = costs.missile * view.get(target, "missiles_needed")
+    bound += _min_risk(view) * floor * costs.dwell + _best_failure_cost(view, "strike", floor)
+    if view.get(place, "defended"):
+        bound += min(1.0, costs.arm_missile)
     return bound
+
+
+def _assess_bound(view, binding) -> float:
+    """The assessment of a target not yet assessed (the ``Assess`` share of
+    :func:`_neutralise_bound`)."""
+    target = binding["t"]
+    if view.get(target, "assessed"):
+        return 0.0
+    place = view.get(target, "location")
+    floor = _tables(view).site_floor[place]
+    return _min_risk(view) * floor * 2.0 * _costs(view).dwell + _best_failure_cost(view, "assess", floor)
+
+
+def _neutralise_bound(view, binding) -> float:
+    """Identify (if needed), attack (if the target stands) and assess: the sum of the bounds of
+    the three subtasks of ``Engage``, so decomposing ``Neutralise`` keeps the bound."""
+    return _assess_bound(view, binding) + _attack_bound(view, binding) + _identify_bound(view, binding)
+
+
+# Action min costs: the action's own cost at the least threat its place can have (radars only;
+# every SAM share removed). Dwell and failure costs grow with the threat, so these are
+# admissible, and they read static facts only.
+
+
+def _floor_failure_cost(view, subtask: str, performer: str, supporters: Sequence[str], place: str) -> float:
+    table = view.ia_table
+    if table is None:
+        return 0.0
+    probability = table.success_probability(subtask, performer, supporters, view, _tables(view).site_floor[place])
+    return _costs(view).failure_penalty * (1.0 - probability)
+
+
+def _floor_dwell_cost(view, aircraft: str, place: str, duration: float, factor: float = 1.0) -> float:
+    return view.get(aircraft, "risk_weight") * _tables(view).site_floor[place] * duration * factor * _costs(view).dwell
+
+
+def _search_min_cost(view, binding) -> float:
+    scout, place = binding["a"], binding["tl"]
+    duration = view.get(place, "search_time")
+    return _floor_dwell_cost(view, scout, place, duration) + _floor_failure_cost(view, "search", scout, (), place)
+
+
+def _escorted_search_min_cost(view, binding) -> float:
+    scout, escort, place = binding["scout"], binding["escort"], binding["tl"]
+    duration = view.get(place, "search_time")
+    factor = _costs(view).escort_factor
+    return (
+        _floor_dwell_cost(view, scout, place, duration, factor)
+        + _floor_dwell_cost(view, escort, place, duration, factor)
+        + _floor_failure_cost(view, "search", scout, (escort,), place)
+    )
+
+
+def _identify_min_cost(view, binding) -> float:
+    place = _target_place(view, binding)
+    return _floor_dwell_cost(view, binding["a"], place, 1.0) + _floor_failure_cost(view, "identify", binding["a"], (), place)
+
+
+def _confirmed_identify_min_cost(view, binding) -> float:
+    place = _target_place(view, binding)
+    return _floor_dwell_cost(view, binding["a"], place, 1.0) + _floor_failure_cost(
+        view, "identify", binding["a"], (binding["s"],), place
+    )
+
+
+def _strike_min_cost(view, binding) -> float:
+    place = _target_place(view, binding)
+    return (
+        _costs(view).missile * view.get(binding["t"], "missiles_needed")
+        + _floor_dwell_cost(view, binding["a"], place, 1.0)
+        + _floor_failure_cost(view, "strike", binding["a"], (), place)
+    )
+
+
+def _assess_min_cost(view, binding) -> float:
+    place = _target_place(view, binding)
+    return _floor_dwell_cost(view, binding["a"], place, 2.0) + _floor_failure_cost(view, "assess", binding["a"], (), place)
 
 
 def _clear_bound(view, binding) -> float:
@@ -853,9 +937,9 @@ def build_domain() -> Domain:
         Task("ClearLocation", {"tl": "Location"}, lower_bound=_clear_bound),
         Task("Reconnoitre", {"tl": "Location"}, lower_bound=_reconnoitre_bound),
         Task("Neutralise", {"t": "Target"}, lower_bound=_neutralise_bound),
-        Task("Identify", {"t": "Target"}),
-        Task("Attack", {"t": "Target"}),
-        Task("Assess", {"t": "Target"}),
+        Task("Identify", {"t": "Target"}, lower_bound=_identify_bound),
+        Task("Attack", {"t": "Target"}, lower_bound=_attack_bound),
+        Task("Assess", {"t": "Target"}, lower_bound=_assess_bound),
         Task("ReturnAll", {}, lower_bound=_return_all_bound, dynamic_bound=True),
         Task("ReturnToBase", {"a": "Aircraft"}, lower_bound=_return_bound),
         Task("Goto", {"a": "Aircraft", "dest": "Location"}),
@@ -892,7 +976,7 @@ def build_domain() -> Domain:
             "search", {"a": "Aircraft", "tl": "Location"}, agents=("a",),
             preconditions=[ok("a"), Eq("?a.position", "?tl"), In("wide_area", "?a.sensors"), Eq("?tl.searched", False)],
             effects=[Assign("?tl.searched", True), Update("targets at {tl} detected", _mark_detections)],
-            cost=_search_cost, duration=_search_duration, ia=IAUse("search", "?a"),
+            cost=_search_cost, min_cost=_search_min_cost, duration=_search_duration, ia=IAUse("search", "?a"),
         ),
         Action(
             "search_escorted", {"scout": "Aircraft", "escort": "Aircraft", "tl": "Location"},
@@ -902,7 +986,7 @@ def build_domain() -> Domain:
                 In("wide_area", "?scout.sensors"), Eq("?tl.searched", False),
             ],
             effects=[Assign("?tl.searched", True), Update("targets at {tl} detected", _mark_detections)],
-            cost=_escorted_search_cost, duration=_search_duration,
+            cost=_escorted_search_cost, min_cost=_escorted_search_min_cost, duration=_search_duration,
             ia=IAUse("search", "?scout", ("?escort",)),
             description="Formation search: the scout searches, the escort covers it",
         ),
@@ -911,7 +995,7 @@ def build_domain() -> Domain:
             preconditions=[ok("a"), Eq("?a.position", "?t.location"), Eq("?t.detected", True),
                            In("eo", "?a.sensors"), Eq("?t.identified", False)],
             effects=[Assign("?t.identified", True)],
-            cost=_identify_cost, duration=1.0, ia=IAUse("identify", "?a"),
+            cost=_identify_cost, min_cost=_identify_min_cost, duration=1.0, ia=IAUse("identify", "?a"),
         ),
         Action(
             "identify_confirmed", {"a": "Aircraft", "s": "Aircraft", "t": "Target"}, agents=("a", "s"),
@@ -920,7 +1004,7 @@ def build_domain() -> Domain:
                 In("eo", "?a.sensors"), Eq("?a.comm_ok", True), Eq("?s.comm_ok", True), Eq("?t.identified", False),
             ],
             effects=[Assign("?t.identified", True)],
-            cost=_confirmed_identify_cost, duration=1.0, ia=IAUse("identify", "?a", ("?s",)),
+            cost=_confirmed_identify_cost, min_cost=_confirmed_identify_min_cost, duration=1.0, ia=IAUse("identify", "?a", ("?s",)),
             description="A UAV on station identifies; the MAV operator confirms over the data link",
         ),
         Action(
@@ -945,14 +1029,14 @@ def build_domain() -> Domain:
                 AnyOf(Eq("?t.location.defended", False), Eq("?t.location.jammed", True)),
             ],
             effects=[Decrease("?a.missiles", "?t.missiles_needed"), Assign("?t.destroyed", True)],
-            cost=_strike_cost, duration=1.0, ia=IAUse("strike", "?a"),
+            cost=_strike_cost, min_cost=_strike_min_cost, duration=1.0, ia=IAUse("strike", "?a"),
         ),
         Action(
             "assess", {"a": "Aircraft", "t": "Target"}, agents=("a",),
             preconditions=[ok("a"), Eq("?a.position", "?t.location"), Eq("?t.destroyed", True),
                            In("eo", "?a.sensors"), Eq("?t.assessed", False)],
             effects=[Assign("?t.assessed", True)],
-            cost=_assess_cost, duration=2.0, ia=IAUse("assess", "?a"),
+            cost=_assess_cost, min_cost=_assess_min_cost, duration=2.0, ia=IAUse("assess", "?a"),
         ),
         Action(
             "return_to_base", {"a": "Aircraft"}, agents=("a",),

@@ -30,6 +30,9 @@ if TYPE_CHECKING:
 
 Key = tuple[str, str]
 
+#: Marks a key missing from a state's dynamic values (``None`` is a legitimate value).
+_ABSENT = object()
+
 
 class StateSchema:
     """Entities, their types and the static facts of a problem, shared by all its states.
@@ -162,11 +165,12 @@ class StateView:
                 the attribute cannot be read.
         """
         key = (entity, attribute)
-        dynamic = self._dynamic
-        if key in dynamic:
-            if self.reads is not None:
-                self.reads.add(key)
-            return dynamic[key]
+        value = self._dynamic.get(key, _ABSENT)
+        if value is not _ABSENT:
+            reads = self.reads
+            if reads is not None:
+                reads.add(key)
+            return value
         try:
             return self._static[key]
         except (KeyError, TypeError):

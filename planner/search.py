@@ -31,7 +31,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 from planner.errors import (
     DomainError,
@@ -183,9 +183,12 @@ _Track = tuple[float, int, tuple[PlannedAction, ...]]
 _AttrTime = tuple[int, float, float, tuple[str, ...]]
 
 
-@dataclass(frozen=True)
-class _Decomposition:
-    """Trail record of a decomposition (or of a goal found already achieved)."""
+class _Decomposition(NamedTuple):
+    """Trail record of a decomposition (or of a goal found already achieved).
+
+    A named tuple (cheap to create on every decomposition); action records on the trail are
+    plain ``(planned, links)`` tuples, which ``isinstance(record, _Decomposition)`` tells apart.
+    """
 
     task_id: int
     method: tuple[str, tuple[tuple[str, Any], ...]] | None
@@ -278,6 +281,8 @@ class Planner:
             if self.config.lower_bounds and not rule.monotone and type(rule).partial_bound is not SocialRule.partial_bound
         ]
         self._effort = self._prepare_efforts()
+        self._partial_memo: dict[tuple[tuple[int, ...], float], float] = {}
+        self._fact_names: dict[Key, str] = {}
         self._ia_cache: dict[tuple[Any, ...], str | None] | None = (
             {} if self.ia is not None and self._ia_depends_on_static_facts() else None
         )
@@ -558,8 +563,14 @@ class Planner:
         extra = node.extra
         if extra is None:
             tracks = node.tracks
-            counts = [tracks[agent][1] for agent in self.schema.agents]
-            extra = node.extra = sum(rule.weight * rule.partial_bound(counts, node.effort) for rule in self.partial_rules)
+            key = (tuple([tracks[agent][1] for agent in self.schema.agents]), node.effort)
+            extra = self._partial_memo.get(key)
+            if extra is None:
+                # The partial bounds are pure functions of (counts, remaining): memoised.
+                counts = list(key[0])
+                extra = sum(rule.weight * rule.partial_bound(counts, node.effort) for rule in self.partial_rules)
+                self._partial_memo[key] = extra
+            node.extra = extra
         return cheap + extra >= bound - _TOLERANCE
 
     def _lower_bound(self, name: str, args: tuple[Any, ...], view: StateView) -> float:
@@ -702,11 +713,13 @@ class Planner:
         planned = PlannedAction(index, pending.name, pending.args, agents, start, end, cost, pending.id)
         if producers:
             agent_set = set(agents)
+            fact_names = self._fact_names
+            fact_name = self._fact_name
             links = tuple(
                 CausalLink(
                     producer,
                     index,
-                    tuple(sorted(f"{e}.{a}" for e, a in keys)),
+                    tuple(sorted([fact_names[key] if key in fact_names else fact_name(key) for key in keys])),
                     agent_set.isdisjoint(producer_agents[producer]),
                 )
                 for producer, keys in sorted(producers.items())
@@ -766,12 +779,19 @@ class Planner:
             child.hd = self._dynamic_bound(child)
         return child
 
+    def _fact_name(self, key: Key) -> str:
+        """``"entity.attribute"`` for a fact key (cached: links name their facts)."""
+        name = self._fact_names[key] = f"{key[0]}.{key[1]}"
+        return name
+
     @staticmethod
     def _finish_in_agenda(
         agenda: tuple[_Pending, ...], position: int, task_id: int, finish: float, replacement: tuple[int, ...]
     ) -> tuple[_Pending, ...]:
         """Remove a processed task; successors wait for ``replacement`` (its children) instead,
         or, when it has none, only for ``finish``."""
+        if not any(task_id in pending.preds for pending in agenda):
+            return agenda[:position] + agenda[position + 1:]
         result = []
         for index, pending in enumerate(agenda):
             if index == position:

@@ -20,7 +20,7 @@ from planner.hut import (
     replan_after,
 )
 from planner.plan import PlannedAction, validate_plan
-from planner.problem import StateWriter, WorldState
+from planner.problem import StateView, StateWriter, WorldState
 from planner.replan import kept_actions
 from planner.search import Planner, SearchConfig
 from planner.social import SocialRules
@@ -208,3 +208,29 @@ def test_domain_lower_bounds_are_admissible(hut5_problem, hut5_result):
     assert unbounded.optimal
     assert unbounded.best.cost.total == pytest.approx(hut5_result.best.cost.total)
     assert unbounded.stats.nodes_expanded > hut5_result.stats.nodes_expanded
+
+
+def test_action_min_costs_never_exceed_the_actual_costs(hut5_problem, hut5_result):
+    # The min costs of the HUT actions (least threat at their place) must bound the cost every
+    # planned action really had, in the optimal plans and in the first plan in declaration order.
+    domain = hut5_problem.domain.compile()
+    view = StateView(hut5_problem.schema(), hut5_problem.initial_state().dynamic)
+    first = Planner(hut5_problem, SearchConfig(social=SocialRules.none(), optimise=False)).plan()
+    checked = set()
+    for plan in list(hut5_result.plans) + [first.best]:
+        for action in plan.actions:
+            compiled = domain.actions[action.name]
+            bound = compiled.min_cost(view, dict(zip(compiled.params, action.args)))
+            assert bound <= action.cost + 1e-9, (action.name, action.args, bound, action.cost)
+            if bound > 0:
+                checked.add(action.name)
+    assert {"search", "search_escorted", "strike", "assess"} <= checked
+
+
+def test_neutralise_bound_is_the_sum_of_its_subtask_bounds(hut5_problem):
+    domain = hut5_problem.domain.compile()
+    view = StateView(hut5_problem.schema(), hut5_problem.initial_state().dynamic)
+    for target in hut5_problem.schema().by_type["Target"]:
+        parts = [domain.tasks[name].lower_bound(view, {"t": target}) for name in ("Identify", "Attack", "Assess")]
+        assert all(part > 0 for part in parts)
+        assert domain.tasks["Neutralise"].lower_bound(view, {"t": target}) == pytest.approx(sum(parts))

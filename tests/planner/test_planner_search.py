@@ -323,3 +323,17 @@ def test_time_limit_is_honoured():
     assert result.stats.limit_reached == "time"
     assert result.stats.seconds < 1.0
     assert validate_plan(problem, result.best) == []
+
+
+def test_memoised_partial_bounds_match_the_rules(hut5_problem):
+    # The search memoises the non-monotone rules' partial bounds per (action counts, remaining
+    # entries); every memo entry must be what the rules compute for that key.
+    from planner.hut import hut_social_rules
+
+    planner = Planner(hut5_problem, SearchConfig(social=hut_social_rules(), max_nodes=3000))
+    planner.plan()
+    assert planner._partial_memo
+    for (counts, remaining), extra in planner._partial_memo.items():
+        expected = sum(rule.weight * rule.partial_bound(list(counts), remaining) for rule in planner.partial_rules)
+        assert extra == pytest.approx(expected)
+    assert any(extra > 0 for extra in planner._partial_memo.values())
