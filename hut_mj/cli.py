@@ -6,6 +6,7 @@
     hut identify [AIRFRAME ...]                 re-identify the reduced kinematic models
     hut bench physics|autopilot|suites [--json] throughput benchmarks
     hut view DOMAIN TASK [--policy P] [--record FILE.html]   watch a suite episode in meshcat
+    hut compare followers [--followers mpc,greedy,imitation] [--episodes N] [--plot F.png]
     hut plan [--domain hut] [--out DIR]         HTN plan: tree (DOT/SVG), Gantt, cost summary
     hut bench planner [--json]                  planner time and nodes, against GTPyhop
     hut build-plugin [--force]                  (re)build the hut.aero plugin, print its path
@@ -103,6 +104,21 @@ def _view(args: argparse.Namespace) -> int:
     return 0
 
 
+def _compare(args: argparse.Namespace) -> int:
+    from control import compare
+    from hut_mj.outputs import write_json
+
+    names = [n.strip() for n in args.followers.split(",") if n.strip()]
+    result = compare.compare(names, episodes=args.episodes, seed=args.seed)
+    print(json.dumps(result, indent=2) if args.json else compare.format_table(result))
+    if args.plot:
+        compare.plot(result, args.plot)
+        print(f"plot written to {args.plot}", file=sys.stderr if args.json else sys.stdout)
+    if args.out:
+        write_json(args.out, result)
+    return 0
+
+
 def _build_plugin(args: argparse.Namespace) -> int:
     from hut_mj.aero import build
 
@@ -161,6 +177,17 @@ def parser() -> argparse.ArgumentParser:
     view.add_argument("--no-server", action="store_true", help="record only, no live viewer")
     view.add_argument("--speed", type=float, default=1.0, help="live playback x real time")
     view.set_defaults(run=_view)
+
+    comp = sub.add_parser("compare", help="compare flocking followers on seeded episodes")
+    comp.add_argument("what", choices=["followers"])
+    comp.add_argument("--followers", default="mpc,greedy,imitation",
+                      help="comma-separated names or module:factory specs")
+    comp.add_argument("--episodes", type=int, default=10, help="episodes per condition")
+    comp.add_argument("--seed", type=int, default=0)
+    comp.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    comp.add_argument("--plot", metavar="FILE.png", help="box plot of the episode rewards")
+    comp.add_argument("--out", metavar="FILE.json", help="also write the results as JSON")
+    comp.set_defaults(run=_compare)
 
     build = sub.add_parser("build-plugin", help="build the hut.aero MuJoCo plugin")
     build.add_argument("--force", action="store_true", help="rebuild even if cached")

@@ -45,7 +45,12 @@ class Flocking(TaskCore):
     decision_interval = 0.5
 
     def __init__(self, heading_range_deg: float = 180.0, leader: str = "mav",
-                 followers: int = 1, time_limit: float = 60.0, ring=RING):
+                 followers: int = 1, time_limit: float = 60.0, ring=RING,
+                 start: tuple[float, float, float] | None = None,
+                 manoeuvres: tuple[tuple[float, float], ...] | None = None):
+        """Args beyond the table above: ``start`` = (distance m, bearing rad, heading
+        difference rad) fixes every follower's start instead of drawing it; ``manoeuvres`` =
+        ((duration s, roll deg), ...) fixes the leader's script (a fixed scenario)."""
         if leader not in LEADER_SPEED:
             raise ValueError(f"leader must be one of {sorted(LEADER_SPEED)}, got {leader!r}")
         if followers < 1:
@@ -57,6 +62,10 @@ class Flocking(TaskCore):
         self.followers = followers
         self.time_limit = time_limit
         self.ring = tuple(float(r) for r in ring)
+        self.start = start
+        self.fixed_manoeuvres = manoeuvres
+        if manoeuvres is not None and not 0 < len(manoeuvres) <= MAX_SEGMENTS:
+            raise ValueError(f"manoeuvres needs 1 to {MAX_SEGMENTS} (duration, roll) pairs")
         self.aircraft = (("Leader", leader),) + tuple(
             (f"Follower{i + 1}", "uav_z") for i in range(followers))
         band = hut_mj.find_aircraft(hut_mj.load_airframe("uav_z")).envelope
@@ -79,6 +88,12 @@ class Flocking(TaskCore):
 
     def _manoeuvres(self, random) -> tuple[np.ndarray, np.ndarray]:
         """Segment start times and leader roll setpoints of one episode."""
+        if self.fixed_manoeuvres is not None:
+            durations = [float(d) for d, _ in self.fixed_manoeuvres]
+            starts = list(np.concatenate([[0.0], np.cumsum(durations)[:-1]]))
+            rolls = [math.radians(float(r)) for _, r in self.fixed_manoeuvres]
+            pad = MAX_SEGMENTS - len(starts)
+            return np.array(starts + [math.inf] * pad), np.array(rolls + [0.0] * pad)
         starts, rolls, t = [], [], 0.0
         while t < self.time_limit + 10 and len(starts) < MAX_SEGMENTS:
             kind = random.choice(3, p=[0.4, 0.4, 0.2])
@@ -109,6 +124,9 @@ class Flocking(TaskCore):
                 distance = random.uniform(40.0, 200.0)
                 bearing = random.uniform(-math.pi, math.pi)
                 offset = random.uniform(-self.heading_range, self.heading_range)
+                if self.start is not None:
+                    distance, bearing, offset = self.start
+                    bearing += heading  # relative to the leader's heading
                 world.place(copy, f"Follower{j + 1}", distance * math.cos(bearing),
                             distance * math.sin(bearing), self._altitude(j),
                             heading + offset, self.leader_speed)
