@@ -102,3 +102,14 @@ def test_hut_plan_and_bench_planner_are_wired(tmp_path, capsys):
     assert cli.main(["plan", "--out", str(tmp_path), "--quiet", "--first"]) == 0
     assert (tmp_path / "plan_tree.dot").is_file() and (tmp_path / "action_streams.png").is_file()
     assert cli.main(["plan", "--domain", "nowhere"]) == 2
+
+
+def test_compare_followers_cli(tmp_path, capsys):
+    plot, out = tmp_path / "box.png", tmp_path / "r.json"
+    assert cli.main(["compare", "followers", "--followers", "greedy,imitation", "--episodes",
+                     "2", "--plot", str(plot), "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "heading90" in text and "heading30" in text and "imitation" in text
+    assert json.loads(out.read_text())["episodes"] == 2 and plot.is_file()
+    assert cli.main(["compare", "followers", "--followers", "oracle"]) == 2
+    assert "available" in capsys.readouterr().err
