@@ -19,6 +19,8 @@ references), :class:`Attr` names an attribute of a fixed entity, and anything el
 
 from __future__ import annotations
 
+import abc
+
 import operator
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -424,9 +426,10 @@ class CompiledCondition:
     params: frozenset[str] | None
 
 
-class Condition:
+class Condition(abc.ABC):
     """Base class of conditions (preconditions and goals)."""
 
+    @abc.abstractmethod
     def compile(self, context: CompileContext) -> CompiledCondition:
         """Resolve the condition's terms.
 
@@ -436,7 +439,6 @@ class Condition:
         Returns:
             The compiled condition.
         """
-        raise NotImplementedError
 
 
 class _Comparison(Condition):
@@ -691,9 +693,10 @@ class CompiledEffect:
     describe: Callable[[Binding], str]
 
 
-class Effect:
+class Effect(abc.ABC):
     """Base class of effects."""
 
+    @abc.abstractmethod
     def compile(self, context: CompileContext) -> CompiledEffect:
         """Resolve the effect's terms and check that its target may be written.
 
@@ -703,7 +706,6 @@ class Effect:
         Returns:
             The compiled effect.
         """
-        raise NotImplementedError
 
 
 class _TargetEffect(Effect):
@@ -754,8 +756,9 @@ class _TargetEffect(Effect):
             describe=lambda binding: f"{target.describe(binding)} {symbol} {value.describe(binding)}",
         )
 
+    @abc.abstractmethod
     def _writer(self) -> Callable[[WriteView, str, str, Any], None]:
-        raise NotImplementedError
+        """The state write this effect performs (Assign, Increase, ...)."""
 
 
 class Assign(_TargetEffect):

@@ -15,6 +15,8 @@ Built-in rules (the paper's four):
 
 from __future__ import annotations
 
+import abc
+
 import heapq
 import math
 from collections.abc import Callable, Sequence
@@ -46,7 +48,7 @@ class StepContext:
     new_links: tuple["CausalLink", ...]
 
 
-class SocialRule:
+class SocialRule(abc.ABC):
     """Base class of social rules.
 
     Attributes:
@@ -79,6 +81,7 @@ class SocialRule:
         """
         return 0.0
 
+    @abc.abstractmethod
     def final(self, plan: "Plan") -> float:
         """Return the raw penalty of a complete plan.
 
@@ -88,7 +91,6 @@ class SocialRule:
         Returns:
             The raw penalty (>= 0).
         """
-        raise NotImplementedError
 
     def partial_bound(self, counts: Sequence[int], remaining: float) -> float:
         """Lower bound on :meth:`final` for every completion of a partial plan (non-monotone
