@@ -4,7 +4,7 @@
     hut fly AIRFRAME [--roll DEG] [--speed MPS] [--altitude M] [--schedule FILE] --duration S
                                                 fly under the autopilot, step-response figures
     hut identify [AIRFRAME ...]                 re-identify the reduced kinematic models
-    hut bench physics|autopilot|suites [--json] throughput benchmarks
+    hut bench physics|autopilot|suites|mpc [--json]  benchmarks
     hut view DOMAIN TASK [--policy P] [--record FILE.html]   watch a suite episode in meshcat
     hut compare followers [--followers mpc,greedy,imitation] [--episodes N] [--plot F.png]
     hut plan [--domain hut] [--out DIR]         HTN plan: tree (DOT/SVG), Gantt, cost summary
@@ -44,6 +44,11 @@ def _bench(args: argparse.Namespace) -> int:
     elif args.target == "suites":
         result = bench.suites(quick=args.quick, repeats=min(args.repeats, 3))
         text = bench.format_suites(result)
+    elif args.target == "mpc":
+        from control import mpc
+
+        result = mpc.bench_mpc(seed=args.seed)
+        text = mpc.format_bench(result)
     else:
         result = bench.autopilot(nsim=args.nsim, repeats=min(args.repeats, 5), quick=args.quick)
         text = bench.format_autopilot(result)
@@ -159,8 +164,9 @@ def parser() -> argparse.ArgumentParser:
     ident.set_defaults(run=_identify)
 
     bench = sub.add_parser("bench", help="benchmarks")
-    bench.add_argument("target", choices=["physics", "autopilot", "suites"],
-                       help="what to benchmark")
+    bench.add_argument("target", choices=["physics", "autopilot", "suites", "mpc"],
+                       help="what to benchmark (also: planner)")
+    bench.add_argument("--seed", type=int, default=0, help="episode seed (mpc)")
     bench.add_argument("--json", action="store_true", help="print JSON instead of a table")
     bench.add_argument("--nsim", type=int, default=256, help="simulations in the batch")
     bench.add_argument("--repeats", type=int, default=7, help="timed repeats (median)")

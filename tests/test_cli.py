@@ -113,3 +113,9 @@ def test_compare_followers_cli(tmp_path, capsys):
     assert json.loads(out.read_text())["episodes"] == 2 and plot.is_file()
     assert cli.main(["compare", "followers", "--followers", "oracle"]) == 2
     assert "available" in capsys.readouterr().err
+
+
+def test_bench_mpc_is_wired(capsys):
+    assert cli.main(["bench", "mpc", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert set(result) >= {"meets_goal"}
