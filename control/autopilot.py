@@ -161,7 +161,8 @@ class Autopilot:
         gains = [design_gains(a) for a in self.airframes]
         field = lambda name: np.array([getattr(g, name) for g in gains], float)  # noqa: E731
         self._g = {name: field(name) for name in Gains.__dataclass_fields__
-                   if name not in ("airframe", "design", "limits_low", "limits_high")
+                   if name not in ("airframe", "design", "limits_low", "limits_high",
+                                   "speed_band")
                    and not name.startswith("schedule_")}
         self._schedule = {name: np.array([getattr(g, f"schedule_{name}") for g in gains])
                           for name in ("speed", "pitch", "throttle", "elevator")}
@@ -171,11 +172,8 @@ class Autopilot:
         self.max_pitch = np.array([g.design.max_pitch for g in gains])
         self.alt_low = np.array([g.design.min_altitude for g in gains])
         self.alt_high = np.array([g.design.max_altitude for g in gains])
-        envelopes = [hut_mj.find_aircraft(hut_mj.load_airframe(a)).envelope
-                     for a in dict.fromkeys(self.airframes)]
-        band = dict(zip(dict.fromkeys(self.airframes), envelopes))
-        self.speed_low = np.array([band[a].speed_min for a in self.airframes])
-        self.speed_high = np.array([band[a].speed_max for a in self.airframes])
+        self.speed_low = np.array([g.speed_band[0] for g in gains])
+        self.speed_high = np.array([g.speed_band[1] for g in gains])
         self.roll_setpoint = np.zeros(self.n)
         self.speed_setpoint = self._g["cruise_speed"].copy()
         self.altitude_setpoint = np.full(self.n, 500.0)

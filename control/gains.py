@@ -131,6 +131,7 @@ class Gains:
     trim_elevator: float
     trim_throttle: float
     stall_speed: float    # 1 g, from the coefficients' CLmax (m/s)
+    speed_band: tuple[float, float]  # the airframe's operating band (m/s), its envelope
     alpha_limit: float    # angle of attack the elevator will not exceed: CLmax's less 3 deg
     schedule_speed: tuple[float, ...]     # level trims over the speed band (feedforward)
     schedule_pitch: tuple[float, ...]
@@ -265,6 +266,7 @@ def design_gains(airframe: str) -> Gains:
         yaw_damper=float(yaw_damper),
         trim_pitch=cruise.pitch, trim_elevator=cruise.elevator, trim_throttle=cruise.throttle,
         stall_speed=stall_speed, alpha_limit=alpha_peak - math.radians(3),
+        speed_band=(aircraft.envelope.speed_min, aircraft.envelope.speed_max),
         schedule_speed=tuple(float(v) for v in schedule),
         schedule_pitch=tuple(t.pitch for t in trims),
         schedule_throttle=tuple(t.throttle for t in trims),
