@@ -91,7 +91,7 @@ class World:
         """Put one aircraft of one copy in trimmed level flight (its controls too), flying
         along ``heading`` (rad, counter-clockwise from +x) at ``speed``."""
         aircraft = self.aircraft[self.index(name)]
-        condition = _cruise_trim(self.model, aircraft.name, aircraft.airframe, speed)
+        condition = _cruise_trim(aircraft.airframe, speed)
         condition.apply(self.model, self._scratch, aircraft, position=(x, y, altitude),
                         course=heading)
         qpos, qvel, act, ctrl = (self.rows(f)[copy] for f in ("qpos", "qvel", "act", "ctrl"))
@@ -123,16 +123,16 @@ class World:
                 pilot.altitude_setpoint.reshape(shape))
 
 
+def _cruise_trim(airframe: str, speed: float):
+    """Level trim of ``airframe`` at ``speed`` rounded to 0.25 m/s (cached: a trim is ~10 ms
+    and resets are frequent); the trim only depends on the airframe, not on the scene."""
+    return _cruise_trim_cached(airframe, round(speed * 4) / 4)
+
+
 @functools.lru_cache(maxsize=512)
 def _cruise_trim_cached(airframe: str, speed: float):
     model = hut_mj.load_airframe(airframe)
     return trim(model, hut_mj.find_aircraft(model), speed)
-
-
-def _cruise_trim(model, name, airframe, speed):
-    """Level trim of ``airframe`` at ``speed`` rounded to 0.25 m/s (cached: a trim is ~10 ms
-    and resets are frequent); the trim only depends on the airframe, not on the scene."""
-    return _cruise_trim_cached(airframe, round(speed * 4) / 4)
 
 
 class DecisionResult(collections.namedtuple("DecisionResult", "reward terminal discount")):
