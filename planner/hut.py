@@ -726,19 +726,9 @@ def _best_failure_cost(view, subtask: str, threat: float) -> float:
     return _costs(view).failure_penalty * failure
 
 
-def _entry_bound(view, place: str, own_sam: bool) -> float:
-    """Cheapest entry flight into ``place`` by any aircraft kind (0 if one is already there).
-
-    Only ``place``'s own SAM is counted (when it is certainly active); other SAMs might be
-    removed before the flight, so they are left out.
-    """
-    if any(view.get(a, "position") == place for a in view.entities("Aircraft")):
-        return 0.0
-    tables = _tables(view)
-    return tables.entry_own_sam[place] if own_sam else tables.entry_floor[place]
-
-
 def _reconnoitre_bound(view, binding) -> float:
+    """The search at a place not yet searched (its entry flight is counted once, with every
+    other flight, by :func:`_flight_bound`)."""
     place = binding["tl"]
     if view.get(place, "searched"):
         return 0.0
@@ -746,7 +736,466 @@ def _reconnoitre_bound(view, binding) -> float:
     threat = _bound_threat(view, place, own_sam)
     dwell = _min_risk(view) * threat * view.get(place, "search_time") * _costs(view).dwell
     dwell *= min(1.0, 2.0 * _costs(view).escort_factor)
-    return _entry_bound(view, place, own_sam) + dwell + _best_failure_cost(view, "search", threat)
+    return dwell + _best_failure_cost(view, "search", threat)
+
+
+# Pending actions whose preconditions put given aircraft at a place: action name -> (indices
+# of those aircraft arguments, index of the place argument or of the target argument whose
+# location it is, whether that argument is a target). ``Goto``/``fly_to`` name the place.
+_NEEDS_AIRCRAFT = {
+    "Goto": ((0,), 1, False),
+    "fly_to": ((0,), 1, False),
+    "search": ((0,), 1, False),
+    "search_escorted": ((0, 1), 2, False),
+    "jam": ((0,), 1, False),
+    "fire_arm": ((0,), 1, False),
+    "identify": ((0,), 1, True),
+    "identify_confirmed": ((0,), 2, True),
+    "strike": ((0,), 1, True),
+    "assess": ((0,), 1, True),
+}
+
+
+@dataclass(frozen=True)
+class _FlightData:
+    """Static data of :func:`_flight_bound`, computed once per problem."""
+
+    aircraft: tuple[str, ...]
+    everyone: frozenset[str]
+    keys: tuple[tuple[str, tuple[str, str], tuple[str, str], tuple[str, str]], ...]  # fact keys
+    base: str
+    target_place: dict[str, str]
+    needed: dict[str, int]
+    place_targets: dict[str, tuple[str, ...]]
+    defended: frozenset[str]
+    kind: dict[str, str]
+    wide_area: frozenset[str]
+    eo: frozenset[str]
+    ew_pod: frozenset[str]
+    entry: dict[tuple[str, str], float]  # (aircraft, place): cheapest entry, radars only
+    entry_own: dict[tuple[str, str], float]  # (aircraft, SAM place): the same, its own SAM active
+    leg: dict[tuple[str, str, str], float]  # (aircraft, origin, destination): radars only
+    first: dict[tuple[str, str], float]  # (aircraft, origin): cheapest leg from it anywhere
+    path: dict[tuple[str, str, str], float]  # (aircraft, origin, destination): cheapest legs chain
+    path_own: dict[tuple[str, str, str], float]  # the same into a SAM place, last leg with its SAM
+    return_floor: dict[str, float]  # aircraft: cheapest flight home from any place
+    set_min: dict[tuple[frozenset[str], str], float]  # memo: (aircraft set, place) -> least entry
+    take_off: float
+    land: float
+    home: dict[str, float]  # aircraft: land + cheapest flight home from any place
+
+
+#: Per tables object (by id, with the object kept so the id stays its own): the static data.
+_FLIGHT_DATA: dict[int, tuple[HUTTables, _FlightData]] = {}
+#: The schema (one per planner) of the latest call and its data: the fast path.
+_LAST_FLIGHT_DATA: list = []
+
+
+def _flight_data(view) -> _FlightData:
+    tables = _tables(view)
+    cached = _FLIGHT_DATA.get(id(tables))
+    if cached is not None and cached[0] is tables:
+        return cached[1]
+    costs = _costs(view)
+    aircraft = tuple(view.entities("Aircraft"))
+    kind = {a: view.get(a, "kind") for a in aircraft}
+    places = {key[1] for key in tables.distance}
+    entry, entry_own, leg, first = {}, {}, {}, {}
+    for a in aircraft:
+        per_km, risk = view.get(a, "fuel_per_km"), view.get(a, "risk_weight")
+        for key in tables.distance:
+            leg[(a,) + key] = costs.fuel * tables.distance[key] * per_km + risk * tables.exposure_floor[key]
+        for origin in places:
+            first[(a, origin)] = min(leg[(a,) + key] for key in tables.distance if key[0] == origin)
+    path = {}
+    for a in aircraft:  # Floyd-Warshall over the places, radars-only legs
+        dist = {(o, d): (0.0 if o == d else leg[(a, o, d)]) for o in places for d in places}
+        for k in places:
+            for o in places:
+                for d in places:
+                    via = dist[(o, k)] + dist[(k, d)]
+                    if via < dist[(o, d)]:
+                        dist[(o, d)] = via
+        for (o, d), value in dist.items():
+            path[(a, o, d)] = value
+    path_own = {}
+    for a in aircraft:
+        per_km, risk = view.get(a, "fuel_per_km"), view.get(a, "risk_weight")
+        for sam_place in tables.defended:
+            for o in places:
+                path_own[(a, o, sam_place)] = min(
+                    path[(a, o, k)] + costs.fuel * tables.distance[(k, sam_place)] * per_km
+                    + risk * (tables.exposure_floor[(k, sam_place)] + max(tables.sam_share[(k, sam_place)][sam_place], 0.0))
+                    for k in places if k != sam_place
+                )
+        for place in places:
+            legs = [key for key in tables.distance if key[1] == place]
+            entry[(a, place)] = min(
+                costs.fuel * tables.distance[key] * per_km + risk * tables.exposure_floor[key] for key in legs
+            )
+            if place in tables.defended:
+                entry_own[(a, place)] = min(
+                    costs.fuel * tables.distance[key] * per_km
+                    + risk * (tables.exposure_floor[key] + max(tables.sam_share[key][place], 0.0))
+                    for key in legs
+                )
+    data = _FlightData(
+        aircraft=aircraft,
+        everyone=frozenset(aircraft),
+        keys=tuple((a, (a, "position"), (a, "airborne"), (a, "status")) for a in aircraft),
+        base=view.get("Mission", "base"),
+        target_place={t: view.get(t, "location") for t in view.entities("Target")},
+        needed={t: view.get(t, "missiles_needed") for t in view.entities("Target")},
+        place_targets={p: tuple(view.get(p, "targets")) for p in view.entities("Location")},
+        defended=frozenset(tables.defended),
+        kind=kind,
+        wide_area=frozenset(a for a in aircraft if "wide_area" in view.get(a, "sensors")),
+        eo=frozenset(a for a in aircraft if "eo" in view.get(a, "sensors")),
+        ew_pod=frozenset(a for a in aircraft if view.get(a, "ew_pod")),
+        entry=entry,
+        entry_own=entry_own,
+        leg=leg,
+        first=first,
+        path=path,
+        path_own=path_own,
+        return_floor={a: tables.return_floor[kind[a]] for a in aircraft},
+        set_min={},
+        take_off=costs.take_off,
+        land=costs.land,
+        home={a: costs.land + tables.return_floor[kind[a]] for a in aircraft},
+    )
+    if len(_FLIGHT_DATA) > 64:
+        _FLIGHT_DATA.clear()
+    _FLIGHT_DATA[id(tables)] = (tables, data)
+    return data
+
+
+def _target_demands(view, target: str, data: _FlightData, ok: frozenset[str], stages: str) -> list[frozenset[str]]:
+    """Sets of aircraft of which one must still be at ``target``'s place for its open stages
+    among ``stages`` (letters: ``i`` identify, ``a`` attack, ``s`` assess)."""
+    demands = []
+    if "i" in stages and not view.get(target, "identified"):
+        demands.append(data.eo & ok)
+    if "a" in stages and not view.get(target, "destroyed"):
+        needed = view.get(target, "missiles_needed")
+        demands.append(frozenset(a for a in ok if view.get(a, "missiles") >= needed))
+        place = view.get(target, "location")
+        if view.get(place, "defended") and not view.get(place, "jammed"):
+            demands.append(frozenset(a for a in ok if a in data.ew_pod or view.get(a, "arm_missiles") >= 1))
+    if "s" in stages and not view.get(target, "assessed"):
+        demands.append(data.eo & ok)
+    return demands
+
+
+#: Compound tasks on one target -> the stages (see :func:`_target_demands`) they still cover.
+_TARGET_STAGES = {"Neutralise": "ias", "Identify": "i", "Attack": "a", "Assess": "s"}
+
+
+class _ViewFacts:
+    """Dynamic facts read through a view (the slow path of :func:`_flight_bound`)."""
+
+    def __init__(self, view) -> None:
+        self.view = view
+
+    def __getitem__(self, key):
+        return self.view.get(*key)
+
+
+def _flight_bound(view, agenda, ordered: bool) -> float:
+    """Least cost of the flights, take-offs and landings every completion of a search node
+    still performs: HUT's agenda bound (:meth:`Domain.set_agenda_bound`). It covers
+    ``fly_to`` and ``take_off`` (their ``min_cost`` is not counted by the search) and holds
+    ``ReturnAll``'s share of ``return_to_base`` (``ReturnAll`` has no bound of its own).
+
+    Demands, read off the pending tasks for every place ``L`` other than the base:
+
+    * *pairs* ``(a, L)``: a pending ``Goto(a, L)``/``fly_to(a, L)`` or a pending action whose
+      preconditions put ``a`` at ``L`` (``search``, ``jam``, ``strike``, ...), ``a`` not at
+      ``L`` now ("pair aircraft": those with a pair);
+    * *sets* ``D``: some aircraft of ``D`` must be at ``L`` later, for a pending compound task
+      whose goal is open: a wide-area sensor for ``Reconnoitre(L)``, an EO sensor for
+      ``Identify``/``Assess(t)``, enough missiles for ``Attack(t)`` and, at a defended unjammed
+      place, an EW pod or an anti-radiation missile (``Neutralise`` and ``ClearLocation`` add
+      their open stages). Every method of these tasks ends with such an action. Missiles only
+      decrease and sensors are static, so ``D`` (operational aircraft, now) holds every aircraft
+      that could serve. A set met by an aircraft at ``L`` now or by a pair aircraft is dropped;
+      the others are *remaining* sets.
+
+    The value is ``S + T + max(B1, B2) + launch``:
+
+    * ``S``: per place, the largest over its remaining sets of the least ``entry(b, L)`` in the
+      set (``entry``: fuel of the cheapest leg into ``L`` at ``b``'s burn rate plus ``b``'s risk
+      weight times the leg's radars-only exposure, never above a ``fly_to(b, L)``'s cost);
+    * ``T``: one take-off per grounded pair aircraft;
+    * ``B1``: the pair flights ``sum entry(a, L)``, plus the larger of two bonuses (SAM: the
+      first flight into a SAM place meets its SAM; first flight: a pair aircraft's next flight
+      leaves from where it is), plus the returns (``R``: land plus cheapest flight home for
+      each aircraft airborne now while ``ReturnAll`` is pending; for a grounded pair aircraft
+      ahead of ``ReturnAll`` in an ordered search, its landing and flight home);
+    * ``B2`` (ordered search, ``ReturnAll`` pending): whole journeys. Each pair aircraft, and
+      each airborne aircraft in no remaining set, flies from where it is through the places its
+      tasks need it at, in agenda order, to the base and lands: the sum of the cheapest chains
+      of radars-only legs (the leg into a SAM place at its own SAM's cost where that aircraft
+      makes the first flight in), plus ``R`` for the other airborne aircraft;
+    * ``launch``: a remaining set of grounded aircraft only makes one of them take off (and,
+      ordered, land after a flight home).
+
+    Admissibility. Positions change only by ``fly_to`` and by ``return_to_base`` (to the base,
+    skipped); ``airborne`` only by ``take_off`` and ``return_to_base``; ``jammed``/``defended``
+    only by ``jam``/``fire_arm`` at the place, which need an aircraft there. (1) A pair is met
+    in every completion with ``a`` away from ``L`` now, so a future ``fly_to(a, L)`` exists;
+    distinct pairs are distinct actions. (2) A remaining set is met by no aircraft at ``L`` now
+    and by no pair aircraft, so a ``fly_to(b, L)`` by a non-pair ``b`` follows: distinct from
+    the pair flights, and from other places' flights by destination; the largest least
+    ``entry`` is a lower bound on the non-pair flights into ``L``. (3) A grounded aircraft that
+    must fly takes off once. (4) Returns: ``ReturnAll`` decomposes into ``ReturnToBase(a)``,
+    which lands every aircraft airborne at that time with one ``return_to_base`` (flight home
+    plus landing, or a landing after a ``fly_to`` the base, which no pair counts). An aircraft
+    airborne now stays so until then; in an ordered (leftmost) search every task ahead of
+    ``ReturnAll`` is done before it, so a grounded pair aircraft ahead of it has taken off by
+    then. Each aircraft is counted once, by one of ``R``, the grounded-pair term, or ``launch``
+    (a non-pair aircraft grounded now). (5) SAM bonus: with no aircraft at ``L`` and its SAM
+    active and unjammed, the first flight into ``L`` comes before any ``jam``/``fire_arm``
+    there, so it costs ``entry_own`` (the SAM's share added); it is a counted pair flight
+    (bonus ``entry_own - entry``), the counted set flight (bonus ``least entry_own - X``), or an
+    uncounted one (its whole cost): the least is added. First-flight bonus: a pair aircraft's
+    next flight leaves from its position, to a pair place (bonus ``leg - entry``) or elsewhere
+    (an uncounted flight: its whole cost). The two bonuses may concern the same flight, so
+    only the larger is added. (6) Journeys: in an ordered search pending tasks are processed in
+    agenda order, so an aircraft is at the places its tasks need it in that order, ending at
+    the base; any such journey costs at least the chain of cheapest leg sequences (each leg of
+    a flight at least its radars-only cost). In an ordered search every future ``fly_to``
+    comes from a pending ``Goto``/``fly_to`` or a pending compound task at that place, so the
+    first flight into a SAM place is made by the aircraft of its first demand in agenda order
+    when that demand is a pair: its leg in meets the SAM. ``B2`` counts a journey only for
+    aircraft none of whose flights ``S`` counts (pair aircraft; airborne aircraft in no
+    remaining set), so it and ``S`` count disjoint flights; it replaces ``B1`` entirely (``max``).
+    No task bound of the domain counts ``fly_to``, ``take_off`` or ``ReturnAll``'s returns
+    (``Reconnoitre``'s bound holds no entry flight), so adding this bound to the others keeps
+    the search's bound admissible. Tested on nodes of the 5-aircraft search against exhaustive
+    searches of their subtrees (``tests/planner/test_planner_flight_bound.py``).
+    """
+    last = _LAST_FLIGHT_DATA
+    if last and last[0] is view.schema:
+        data = last[1]
+    else:
+        data = _flight_data(view)
+        _LAST_FLIGHT_DATA[:] = [view.schema, data]
+    try:
+        return _flight_bound_from(view.facts, data, agenda, ordered)
+    except KeyError:  # a fact missing from the dynamic dict (a default): read through the view
+        return _flight_bound_from(_ViewFacts(view), data, agenda, ordered)
+
+
+def _flight_bound_from(facts, data: "_FlightData", agenda, ordered: bool) -> float:
+    """:func:`_flight_bound` on the dynamic facts (static ones come from ``data``)."""
+    base = data.base
+    aircraft = data.aircraft
+    position: dict[str, str] = {}
+    airborne: dict[str, bool] = {}
+    occupied: dict[str, set[str]] = {}
+    lost = []
+    for a, key_position, key_airborne, key_status in data.keys:
+        at = position[a] = facts[key_position]
+        airborne[a] = facts[key_airborne]
+        if facts[key_status] != "ok":
+            lost.append(a)
+        if at in occupied:
+            occupied[at].add(a)
+        else:
+            occupied[at] = {a}
+    ok = data.everyone.difference(lost) if lost else data.everyone
+    memo: dict[object, frozenset[str]] = {}
+
+    def demands_of(target: str, stages: str, out: list) -> None:
+        """Append the aircraft sets of ``target``'s open stages among ``stages``."""
+        if "i" in stages and not facts[(target, "identified")]:
+            out.append(eo_ok)
+        if "a" in stages and not facts[(target, "destroyed")]:
+            needed = data.needed[target]
+            strikers = memo.get(needed)
+            if strikers is None:
+                strikers = memo[needed] = frozenset([a for a in ok if facts[(a, "missiles")] >= needed])
+            out.append(strikers)
+            place = data.target_place[target]
+            if facts[(place, "defended")] and not facts[(place, "jammed")]:
+                jammers = memo.get("jam")
+                if jammers is None:
+                    jammers = memo["jam"] = frozenset(
+                        [a for a in ok if a in data.ew_pod or facts[(a, "arm_missiles")] >= 1]
+                    )
+                out.append(jammers)
+        if "s" in stages and not facts[(target, "assessed")]:
+            out.append(eo_ok)
+
+    eo_ok = data.eo & ok if lost else data.eo
+    wide_ok = data.wide_area & ok if lost else data.wide_area
+    pairs: dict[str, set[str]] = {}
+    sets: dict[str, list[frozenset[str]]] = {}
+    return_pending = False  # ReturnAll pending and the agenda processed in order
+    return_all = False  # ReturnAll pending
+    sets_after_return = False  # a task after ReturnAll in the agenda (never, in HUT)
+    before_return: set[str] = set()  # pair aircraft of tasks ahead of a pending ReturnAll
+    visits: dict[str, list[str]] = {}  # per aircraft: the places tasks need it at, in agenda order
+    first_source: dict[str, str | None] = {}  # per place: the aircraft of its first demand, if one
+    needs_aircraft, target_stages = _NEEDS_AIRCRAFT, _TARGET_STAGES
+    for pending in agenda:
+        name, args = pending.name, pending.args
+        needs = needs_aircraft.get(name)
+        if needs is not None:
+            indices, where, is_target = needs
+            place = data.target_place[args[where]] if is_target else args[where]
+            if place != base:
+                if place not in first_source:
+                    first_source[place] = args[indices[0]] if len(indices) == 1 else None
+                for index in indices:
+                    a = args[index]
+                    seq = visits.setdefault(a, [])
+                    if not seq or seq[-1] != place:
+                        seq.append(place)
+                    if position[a] != place:
+                        pairs.setdefault(place, set()).add(a)
+                        if not return_pending:
+                            before_return.add(a)
+            continue
+        if name == "ReturnAll":
+            return_all = True
+            return_pending = ordered
+            continue
+        if return_all:
+            sets_after_return = True
+        if name == "ClearLocation" or name == "Reconnoitre":
+            place = args[0]
+            first_source.setdefault(place, None)
+            out = sets.setdefault(place, [])
+            if not facts[(place, "searched")]:
+                out.append(wide_ok)
+            if name == "ClearLocation":
+                for target in data.place_targets[place]:
+                    demands_of(target, "ias", out)
+            continue
+        stages = target_stages.get(name)
+        if stages is not None:
+            target = args[0]
+            place = data.target_place[target]
+            first_source.setdefault(place, None)
+            demands_of(target, stages, sets.setdefault(place, []))
+    entry, entry_own, set_min = data.entry, data.entry_own, data.set_min
+    flying: set[str] = set()
+    pair_entry = sam_bonus = set_total = 0.0
+    remaining: list[frozenset[str]] = []  # sets no aircraft on the spot or pair aircraft meets
+    launch_full = False
+    for place in pairs.keys() | sets.keys():
+        if place == base:
+            continue
+        flyers = pairs.get(place, ())
+        if flyers:
+            flying.update(flyers)
+            for a in flyers:
+                pair_entry += entry[(a, place)]
+        here = occupied.get(place, ())
+        best_x, best_set = 0.0, None
+        for demand in sets.get(place, ()):
+            if not demand or (here and not demand.isdisjoint(here)) or (flyers and not demand.isdisjoint(flyers)):
+                continue
+            key = (demand, place)
+            value = set_min.get(key)
+            if value is None:
+                value = set_min[key] = min(entry[(a, place)] for a in demand)
+            if value > best_x:
+                best_x, best_set = value, demand
+            if not launch_full:
+                remaining.append(demand)
+        set_total += best_x
+        if here or place not in data.defended or not (flyers or best_set is not None):
+            continue
+        if not facts[(place, "defended")] or facts[(place, "jammed")]:
+            continue
+        # The first flight into the place meets its SAM active (see the docstring).
+        bonus = [entry_own[(a, place)] - entry[(a, place)] for a in flyers]
+        if best_set is not None:
+            bonus.append(min(entry_own[(a, place)] for a in best_set) - best_x)
+        others = [entry_own[(a, place)] for a in ok if a not in flyers]
+        if others:
+            bonus.append(min(others))
+        sam_bonus += max(0.0, min(bonus))
+    # The first future flight of a pair aircraft leaves from where it is now.
+    first_bonus = 0.0
+    leg, first = data.leg, data.first
+    stops_of: dict[str, list[str]] = {}
+    for place, flyers in pairs.items():
+        for a in flyers:
+            stops_of.setdefault(a, []).append(place)
+    take = home_total = 0.0
+    for a, stops in stops_of.items():
+        origin = position[a]
+        bonus = first[(a, origin)]  # a first flight to no pair place: counted nowhere
+        for place in stops:
+            value = leg[(a, origin, place)] - entry[(a, place)]
+            if value < bonus:
+                bonus = value
+        if bonus > 0.0:
+            first_bonus += bonus
+        home = return_pending and a in before_return
+        if not airborne[a]:
+            take += data.take_off
+            if home:
+                home_total += data.home[a]
+        elif home and origin == base:
+            home_total += data.home[a] - data.land  # ReturnAll counts only its landing
+    # ReturnAll's share (its landings and flights home, formerly its own dynamic bound):
+    # every aircraft airborne now lands, after a flight home unless it is at the base.
+    returns = {}
+    if return_all:
+        for a in ok:
+            if airborne[a]:
+                returns[a] = data.land + (data.return_floor[a] if position[a] != base else 0.0)
+    returns_total = sum(returns.values())
+    best = pair_entry + max(sam_bonus, first_bonus) + home_total + returns_total
+    if return_pending and len(before_return) == len(stops_of):
+        # Whole journeys: every pair aircraft visits its pair places and ends at the base.
+        tours = 0.0
+        in_sets = frozenset().union(*remaining) if remaining else frozenset()
+        path, path_own = data.path, data.path_own
+        for a in aircraft:
+            stops = visits.get(a) if a in stops_of else None
+            if stops is None:
+                if not airborne[a] or a not in ok or a in in_sets or position[a] == base:
+                    continue
+                stops = ()
+            cursor = position[a]
+            tour = 0.0
+            entered: set[str] = set()
+            for place in stops:
+                if place == cursor:
+                    continue
+                if (
+                    place not in entered and first_source.get(place) == a and place in data.defended
+                    and place not in occupied and facts[(place, "defended")] and not facts[(place, "jammed")]
+                ):
+                    tour += path_own[(a, cursor, place)]  # the first flight in meets the SAM
+                else:
+                    tour += path[(a, cursor, place)]
+                entered.add(place)
+                cursor = place
+            tour += path[(a, cursor, base)]
+            origin = position[a]
+            tours += tour + data.land - returns.get(a, 0.0)
+        tours += returns_total
+        if tours > best:
+            best = tours
+    # A remaining set of grounded aircraft only: one of them takes off (and, ahead of a pending
+    # ReturnAll in an ordered search, lands again after a flight home); none is a pair aircraft.
+    launch = 0.0
+    for demand in remaining:
+        if any(airborne[b] for b in demand):
+            continue
+        back = return_pending and not sets_after_return
+        value = data.take_off + (min(data.home[b] for b in demand) if back else 0.0)
+        if value > launch:
+            launch = value
+    return set_total + take + best + launch
+
 
 
 def _identify_bound(view, binding) -> float:
@@ -871,20 +1320,6 @@ def _return_bound(view, binding) -> float:
     return _return_cost(view, binding)
 
 
-def _return_all_bound(view, binding) -> float:
-    """Every airborne aircraft must still fly home from somewhere and land (its cheapest
-    return from any place counts: it may move on before it returns)."""
-    tables, land = _tables(view), _costs(view).land
-    base = view.get("Mission", "base")
-    total = 0.0
-    for aircraft in view.entities("Aircraft"):
-        if view.get(aircraft, "airborne") and view.get(aircraft, "status") == "ok":
-            total += land
-            if view.get(aircraft, "position") != base:
-                total += tables.return_floor[view.get(aircraft, "kind")]
-    return total
-
-
 def _operational(var: str) -> Eq:
     """Condition: the aircraft bound to ``var`` (a term path without ``?``) is not lost."""
     return Eq(f"?{var}.status", "ok")
@@ -929,6 +1364,7 @@ def build_domain() -> Domain:
     d.hint_entity_type("Mission", "Mission")
     ok = _operational
     base = Attr("Mission", "base")
+    d.set_agenda_bound(_flight_bound, covers=("fly_to", "take_off"))
 
     d.add(
         # ---- compound tasks --------------------------------------------------------------
@@ -940,7 +1376,7 @@ def build_domain() -> Domain:
         Task("Identify", {"t": "Target"}, lower_bound=_identify_bound),
         Task("Attack", {"t": "Target"}, lower_bound=_attack_bound),
         Task("Assess", {"t": "Target"}, lower_bound=_assess_bound),
-        Task("ReturnAll", {}, lower_bound=_return_all_bound, dynamic_bound=True),
+        Task("ReturnAll", {}),  # its landings and flights home are in _flight_bound
         Task("ReturnToBase", {"a": "Aircraft"}, lower_bound=_return_bound),
         Task("Goto", {"a": "Aircraft", "dest": "Location"}),
         # ---- actions ---------------------------------------------------------------------

@@ -1130,6 +1130,8 @@ class Domain:
         self.methods: list[Method] = []
         self._compiled: CompiledDomain | None = None
         self._entity_type_hints: dict[str, str] = {}
+        #: Optional whole-agenda lower bound: ``(function, covers)`` (see :meth:`set_agenda_bound`).
+        self.agenda_bound: tuple[Callable[..., float], frozenset[str]] | None = None
 
     def entity_type(self, name: str, *, agent: bool = False, **attributes: AttributeSpec) -> EntityType:
         """Declare an entity type.
@@ -1197,6 +1199,25 @@ class Domain:
             type_name: Its type.
         """
         self._entity_type_hints[entity] = type_name
+        self._compiled = None
+
+    def set_agenda_bound(self, function: Callable[..., float], covers: Sequence[str] = ()) -> None:
+        """Declare a lower bound computed over the whole pending network of a search node.
+
+        Per-task bounds cannot share information, so two tasks that may be served by the same
+        future action (two tasks needing an aircraft at one place) can never both count it. An
+        agenda bound sees every pending task at once and can count each such action once.
+
+        Args:
+            function: ``function(view, agenda, ordered) -> float``: ``view`` reads the node's
+                state, ``agenda`` is the sequence of pending tasks (objects with ``name`` and
+                ``args``) in the network's canonical order, ``ordered`` tells whether the
+                search processes them strictly in that order (``interleaving="leftmost"``). It must be an admissible lower bound on the cost of the future
+                actions named in ``covers`` in every completion of the node.
+            covers: Action names whose costs the agenda bound accounts for; their own
+                ``min_cost`` is then left out of the search's bound (never counted twice).
+        """
+        self.agenda_bound = (function, frozenset(covers))
         self._compiled = None
 
     def entity_type_of_name_hint(self, entity: str) -> str:

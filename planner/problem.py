@@ -8,7 +8,7 @@ shared by every state of a problem.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 from planner.errors import (
@@ -141,6 +141,12 @@ class StateView:
         self._static = schema.static
         self.reads = reads
         self._memo: dict[Any, Any] | None = None
+
+    @property
+    def facts(self) -> Mapping[Key, Any]:
+        """The dynamic facts, read-only and unrecorded (no causal-link reads): for bound
+        functions that read many facts fast. Static attributes are not in it."""
+        return self._dynamic
 
     @property
     def memo(self) -> dict[Any, Any]:

@@ -201,7 +201,7 @@ class _Node:
     """A search node: state, pending network, schedule, costs and the trail to the root."""
 
     __slots__ = (
-        "dynamic", "agenda", "tracks", "times", "g", "penalties", "social", "h", "hd", "hd_reads",
+        "dynamic", "agenda", "tracks", "times", "g", "penalties", "social", "h", "hd", "hd_reads", "ha",
         "trail", "n_actions", "next_id", "depth", "cache", "expanded", "effort", "extra",
     )
 
@@ -209,10 +209,11 @@ class _Node:
         self.cache: dict[Any, Any] | None = None
         self.expanded: list["_Node"] | None = None
         self.extra: float | None = None  # partial bounds of non-monotone rules, once computed
+        self.ha: float | None = None  # the domain's agenda bound, once computed (see _prunable)
 
     def bound(self) -> float:
         """Action cost so far + weighted monotone penalties so far + pending lower bounds."""
-        return self.g + self.h + self.hd + self.social
+        return self.g + self.h + self.hd + (self.ha or 0.0) + self.social
 
 
 # --------------------------------------------------------------------------------------------
@@ -274,6 +275,11 @@ class Planner:
         self.dynamic_tasks = frozenset(
             name for name, task in self.domain.tasks.items() if task.source.dynamic_bound and self.config.lower_bounds
         )
+        # Only for pruning: the first-plan search leaves it out.
+        agenda_bound = problem.domain.agenda_bound if self.config.lower_bounds and self.config.optimise else None
+        self._agenda_bound = None if agenda_bound is None else agenda_bound[0]
+        self._agenda_covers = frozenset() if agenda_bound is None else agenda_bound[1]
+        self._ordered = self.config.interleaving == "leftmost"  # the agenda is processed in order
         self._prepare_bounds()
         self._goals = self._prepare_goals()
         self.partial_rules = [
@@ -480,6 +486,7 @@ class Planner:
         node.effort = self._effort[name]
         node.h = top.lb
         node.hd = self._dynamic_bound(node)
+        node.ha = None
         node.trail = None
         node.next_id = 1
         node.depth = 0
@@ -494,7 +501,8 @@ class Planner:
         for name, action in self.domain.actions.items():
             source = action.source
             zero = source.min_cost in (None, 0, 0.0) and not (isinstance(source.cost, (int, float)) and source.cost)
-            self._bound_of[name] = None if zero or not enabled else (action.params, action.min_cost)
+            covered = name in self._agenda_covers  # counted once by the agenda bound instead
+            self._bound_of[name] = None if zero or covered or not enabled else (action.params, action.min_cost)
         for name, task in self.domain.tasks.items():
             self._is_action[name] = False
             zero = task.source.lower_bound in (None, 0, 0.0) or name in self.dynamic_tasks
@@ -558,6 +566,12 @@ class Planner:
         cheap = node.g + node.h + node.hd + node.social
         if cheap >= bound - _TOLERANCE:
             return True
+        ha = node.ha
+        if ha is None:  # computed lazily: nodes the cheaper terms prune never need it
+            ha = node.ha = self._agenda_value(node)
+        cheap += ha
+        if cheap >= bound - _TOLERANCE:
+            return True
         if not self.partial_rules or bound == _INFINITY:
             return False
         extra = node.extra
@@ -579,6 +593,13 @@ class Planner:
             return 0.0
         params, function = bounder
         return float(function(view, dict(zip(params, args))))
+
+    def _agenda_value(self, node: _Node) -> float:
+        """The domain's agenda bound on ``node`` (``Domain.set_agenda_bound``; 0 without one).
+        It depends on the whole agenda, so it is computed on every node."""
+        if self._agenda_bound is None:
+            return 0.0
+        return float(self._agenda_bound(StateView(self.schema, node.dynamic), node.agenda, self._ordered))
 
     def _dynamic_bound(self, node: _Node) -> float:
         """Sum of the re-evaluated bounds of the node's dynamic-bound tasks; also records in
@@ -777,6 +798,7 @@ class Planner:
             child.hd, child.hd_reads = node.hd, node.hd_reads
         else:
             child.hd = self._dynamic_bound(child)
+        child.ha = None
         return child
 
     def _fact_name(self, key: Key) -> str:
@@ -851,6 +873,7 @@ class Planner:
             child.hd = self._dynamic_bound(child)
         else:
             child.hd, child.hd_reads = node.hd, node.hd_reads
+        child.ha = None
         child.trail = (_Decomposition(pending.id, None, (), (), ()), node.trail)
         return child
 
@@ -1046,6 +1069,7 @@ class Planner:
             child.hd = self._dynamic_bound(child)
         else:
             child.hd, child.hd_reads = node.hd, node.hd_reads
+        child.ha = None
         names = tuple((name, args) for name, args, _ in instances)
         chosen = tuple((name, binding[name]) for name, _ in method.variables)
         child.trail = (_Decomposition(pending.id, (method.name, chosen), tuple(children_ids), tuple(ordering), names), node.trail)

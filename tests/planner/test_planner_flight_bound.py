@@ -1,0 +1,89 @@
+"""The HUT flight bound (an agenda bound, ``Domain.set_agenda_bound``) is admissible.
+
+On nodes of the real 5-aircraft search the pruning value (cost so far, penalties so far and
+every lower bound, the flight bound included) must never exceed the cost of the best
+completion of the node, found by an exhaustive search of its subtree without any bound.
+"""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from planner.hut import build_problem, hut_social_rules
+from planner.search import Planner, SearchConfig, SearchStats
+
+
+class _RecordingPlanner(Planner):
+    """Records every node whose agenda bound the search computed."""
+
+    def _agenda_value(self, node):
+        value = super()._agenda_value(node)
+        self.recorded.append(node)
+        return value
+
+
+def _best_completion(problem, node) -> float:
+    """Least total cost of a complete plan below ``node`` (exhaustive, no lower bounds)."""
+    planner = Planner(problem, SearchConfig(social=hut_social_rules(), lower_bounds=False, max_nodes=None))
+    planner._stats = SearchStats()
+    planner._failure_records = []
+    planner._failure_depth = -1
+    planner._prefix = None
+    start = planner._copy_node(node)
+    start.depth = node.depth
+    start.agenda, start.trail, start.effort = node.agenda, node.trail, node.effort
+    start.h = start.hd = 0.0  # the pending tasks' stored bounds are ignored (only weaker)
+    start.hd_reads = frozenset()
+    result = planner._branch_and_bound(start, time.perf_counter())
+    assert result.optimal
+    return result.best.cost.total
+
+
+@pytest.fixture(scope="module")
+def recorded():
+    problem = build_problem()
+    planner = _RecordingPlanner.__new__(_RecordingPlanner)
+    planner.recorded = []
+    Planner.__init__(planner, problem, SearchConfig(social=hut_social_rules()))
+    result = planner.plan()
+    assert result.optimal and result.best.cost.total == pytest.approx(189.11, abs=5e-3)
+    return problem, planner, planner.recorded
+
+
+def _remaining_locations(node) -> int:
+    return sum(1 for pending in node.agenda if pending.name == "ClearLocation")
+
+
+def test_the_search_evaluates_the_flight_bound(recorded):
+    _, _, nodes = recorded
+    assert len(nodes) > 1000
+    assert max(node.ha for node in nodes) > 50.0  # it counts flights, not zeros
+
+
+@pytest.mark.parametrize("remaining", [0, 1, 2])
+def test_flight_bound_never_exceeds_the_best_completion(recorded, remaining):
+    # Nodes with few locations left have subtrees small enough to search exhaustively.
+    problem, planner, nodes = recorded
+    chosen = [node for node in nodes if node.agenda and _remaining_locations(node) == remaining]
+    assert chosen
+    step = max(1, len(chosen) // {0: 40, 1: 60, 2: 4}[remaining])
+    checked = 0
+    for node in chosen[::step]:
+        value = node.g + node.h + node.hd + node.ha + node.social
+        best = _best_completion(problem, node)
+        assert value <= best + 1e-6, (value, best, [(p.name, p.args) for p in node.agenda])
+        checked += 1
+    assert checked >= 4
+
+
+def test_flight_bound_covers_fly_to_and_take_off():
+    # Their min costs are left out of the per-task bounds, so no flight is counted twice.
+    problem = build_problem()
+    planner = Planner(problem, SearchConfig(social=hut_social_rules()))
+    assert planner._bound_of["fly_to"] is None and planner._bound_of["take_off"] is None
+    unbounded = Planner(problem, SearchConfig(social=hut_social_rules(), lower_bounds=False))
+    assert unbounded._agenda_bound is None
+    first = Planner(problem, SearchConfig(optimise=False))
+    assert first._agenda_bound is None  # only for pruning
