@@ -11,8 +11,8 @@ Baselines of the paper (sec. 6.3, Fig. 10c):
   - ``greedy``: try every action of a discretised set through the reduced model of UAV_Z for
     one decision interval, with the leader predicted at constant roll and speed, and take the
     one of highest immediate reward.
-``control.mpc`` adds the MPC; ``resolve`` finds any of them by name, or a user's factory given
-as ``module:attribute``.
+``control.mpc`` adds the MPC and ``rl`` the learned CACER and DDPG followers; ``resolve`` finds
+any of them by name, a checkpoint by path, or a user's factory given as ``module:attribute``.
 """
 
 from __future__ import annotations
@@ -164,9 +164,19 @@ def _mpc(**kwargs):
     return MPCFollower(**kwargs)
 
 
+def _learned(algo: str) -> Callable[..., Follower]:
+    def factory(**kwargs):
+        from rl.policies import follower  # torch only when a learned follower is asked for
+
+        return follower(kwargs.get("checkpoint", algo))
+    return factory
+
+
 #: followers by name: factories taking keyword arguments
 FOLLOWERS: dict[str, Callable[..., Follower]] = {"mpc": _mpc, "greedy": Greedy,
-                                                 "imitation": Imitation}
+                                                 "imitation": Imitation,
+                                                 "cacer": _learned("cacer"),
+                                                 "ddpg": _learned("ddpg")}
 
 
 def register(name: str, factory: Callable[..., Follower]) -> None:
@@ -175,14 +185,20 @@ def register(name: str, factory: Callable[..., Follower]) -> None:
 
 
 def resolve(spec: str) -> Follower:
-    """A follower from a name (``mpc``, ``greedy``, ``imitation``, or a registered one) or a
+    """A follower from a name (``mpc``, ``greedy``, ``imitation``, the shipped ``cacer`` and
+    ``ddpg``, or a registered one), a CACER/DDPG checkpoint path (``*.pt``), or a
     ``module:attribute`` factory (called with no arguments).
 
     Raises:
         ValueError: unknown names or unimportable factories (the message lists what exists).
+        FileNotFoundError, rl.checkpoint.CheckpointError: a missing or unusable checkpoint.
     """
     if spec in FOLLOWERS:
         return FOLLOWERS[spec]()
+    if spec.endswith(".pt"):
+        from rl.policies import follower
+
+        return follower(spec)
     if ":" in spec:
         module_name, _, attribute = spec.partition(":")
         try:

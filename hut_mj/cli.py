@@ -9,6 +9,10 @@
     hut compare followers [--followers mpc,greedy,imitation] [--episodes N] [--plot F.png]
     hut plan [--domain hut] [--out DIR]         HTN plan: tree (DOT/SVG), Gantt, cost summary
     hut bench planner [--json]                  planner time and nodes, against GTPyhop
+    hut train flocking --algo cacer|ddpg | pathplan --algo d3qn [--episodes N] [--seed S]
+              [--run-dir DIR] [--resume CKPT] [--reproduce]   deep RL on the batched suites
+    hut experiment learning-curves|followers|pathplan [--json] [--out DIR]
+                                                the paper's learning experiments (PNG + JSON)
     hut build-plugin [--force]                  (re)build the hut.aero plugin, print its path
 """
 
@@ -124,6 +128,68 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train(args: argparse.Namespace) -> int:
+    from rl import train
+    from rl.runs import config_from_dict
+
+    algos = {"flocking": ("cacer", "ddpg"), "pathplan": ("d3qn",)}[args.domain]
+    algo = args.algo or algos[0]
+    if algo not in algos:
+        raise ValueError(f"{args.domain} trains {' or '.join(algos)}, not {algo!r}")
+    if args.domain == "flocking":
+        from rl.flocking import FlockingConfig as Config
+    else:
+        from rl.d3qn import D3QNConfig as Config
+    if args.reproduce:
+        from rl.policies import shipped_config
+
+        config = config_from_dict(Config, shipped_config(algo))
+    else:
+        config = Config()
+    for key in ("episodes", "seed", "num_envs"):
+        value = getattr(args, key)
+        if value is not None:
+            setattr(config, key, value)
+    run_dir = args.run_dir or (f"runs/{'reproduce-' if args.reproduce else ''}{algo}"
+                               f"-seed{config.seed}")
+    trainer = train.train_flocking if args.domain == "flocking" else train.train_pathplan
+    summary = trainer(algo, config, run_dir, resume=args.resume, progress=not args.no_progress,
+                      threads=args.threads)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        extra = (f", success {100 * summary['final_success_rate']:.0f}%"
+                 if "final_success_rate" in summary else "")
+        print(f"{algo}: {summary['episodes']} episodes, {summary['decisions']} decisions in "
+              f"{summary['wall_seconds']:.0f} s ({summary['decisions_per_second']:.0f} "
+              f"decisions/s), final GAve {summary['final_gave']:.3f}{extra}\n"
+              f"run directory {summary['run']} (policy.pt, checkpoint.pt, progress.csv, "
+              "tensorboard/)")
+    return 0
+
+
+def _experiment(args: argparse.Namespace) -> int:
+    from rl import experiments
+
+    out = args.out or f"out/{args.name}"
+    kwargs = dict(out_dir=out, progress=not args.json)
+    if args.name == "learning-curves":
+        kwargs.update(seeds=tuple(int(s) for s in args.seeds.split(",")), runs_dir=args.runs_dir)
+        if args.episodes is not None:
+            kwargs["episodes"] = args.episodes
+    elif args.episodes is not None:
+        kwargs["episodes"] = args.episodes
+    if args.seed is not None and args.name != "learning-curves":
+        kwargs["seed"] = args.seed
+    result = experiments.run(args.name, **kwargs)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(experiments.format_result(args.name, result))
+        print(f"plots and JSON written to {out}/")
+    return 0
+
+
 def _build_plugin(args: argparse.Namespace) -> int:
     from hut_mj.aero import build
 
@@ -176,7 +242,9 @@ def parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", help="watch a suite episode in meshcat (live and/or HTML)")
     view.add_argument("domain")
     view.add_argument("task")
-    view.add_argument("--policy", default="heuristic", help="random or heuristic")
+    view.add_argument("--policy", default="heuristic",
+                      help="random, heuristic; flocking: mpc, greedy, imitation, cacer, ddpg, "
+                           "FILE.pt; pathplan: d3qn, astar, straight, FILE.pt")
     view.add_argument("--seed", type=int, default=0)
     view.add_argument("--duration", type=float, help="simulated seconds (default: episode)")
     view.add_argument("--record", metavar="FILE.html", help="write an animated HTML file")
@@ -194,6 +262,33 @@ def parser() -> argparse.ArgumentParser:
     comp.add_argument("--plot", metavar="FILE.png", help="box plot of the episode rewards")
     comp.add_argument("--out", metavar="FILE.json", help="also write the results as JSON")
     comp.set_defaults(run=_compare)
+
+    train = sub.add_parser("train", help="train CACER/DDPG (flocking) or D3QN (pathplan)")
+    train.add_argument("domain", choices=["flocking", "pathplan"])
+    train.add_argument("--algo", help="cacer or ddpg (flocking; default cacer), d3qn (pathplan)")
+    train.add_argument("--episodes", type=int, help="training episodes (default: the config's)")
+    train.add_argument("--seed", type=int, help="run seed (default 0)")
+    train.add_argument("--num-envs", type=int, help="batched copies")
+    train.add_argument("--run-dir", help="run directory (default runs/ALGO-seedS)")
+    train.add_argument("--resume", metavar="CHECKPOINT", help="continue a run's checkpoint.pt")
+    train.add_argument("--reproduce", action="store_true",
+                       help="retrain from scratch with the shipped checkpoint's configuration")
+    train.add_argument("--threads", type=int, help="CPU threads (default: all cores)")
+    train.add_argument("--no-progress", action="store_true", help="no progress bar")
+    train.add_argument("--json", action="store_true", help="print the summary as JSON")
+    train.set_defaults(run=_train)
+
+    exp = sub.add_parser("experiment", help="the paper's learning experiments (PNG + JSON)")
+    exp.add_argument("name", choices=["learning-curves", "followers", "pathplan"])
+    exp.add_argument("--episodes", type=int,
+                     help="evaluation episodes (followers: per condition, default 10; pathplan: "
+                          "default 50) or training episodes (learning-curves)")
+    exp.add_argument("--seed", type=int, help="first evaluation seed")
+    exp.add_argument("--seeds", default="0,1,2", help="training seeds (learning-curves)")
+    exp.add_argument("--runs-dir", default="runs", help="where learning-curves keeps its runs")
+    exp.add_argument("--out", metavar="DIR", help="output directory (default out/NAME)")
+    exp.add_argument("--json", action="store_true", help="print the figures as JSON")
+    exp.set_defaults(run=_experiment)
 
     build = sub.add_parser("build-plugin", help="build the hut.aero MuJoCo plugin")
     build.add_argument("--force", action="store_true", help="rebuild even if cached")

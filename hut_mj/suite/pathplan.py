@@ -7,7 +7,7 @@
 | threats | a seeded generator places 2-3 radar stations and 2-4 SAM sites around the start -> destination line (none covering either end) |
 | action | discrete: roll setpoint {-15, 0, +15} deg (0, 1, 2); speed and altitude held |
 | observation ``situation`` | (84, 84, 12) uint8: the last 4 situation maps, oldest first; each RGB map covers the whole area, red = combined threat Ts, green = the UAV, blue = the destination |
-| observation ``state`` | (6,): destination forward and left of the UAV (m), distance to it (m), roll (rad), airspeed (m/s), Ts at the UAV |
+| observation ``state`` | (8,): destination forward and left of the UAV (m), distance to it (m), roll (rad), airspeed (m/s), Ts at the UAV, cos and sin of the UAV's course in the map's frame (x east, y north; what its GPS gives, so a planner can relate the map to its body frame) |
 | reward | -2 inside a radar detection range, -4 inside a SAM kill zone (-4 when both), +10 on arrival (within 150 m) |
 | termination | arrival (discount 0); shot down (discount 0), drawn each decision from the threat with the task's seeded random state: P = 1 - (1 - Ts)^(dt / 30 s); time limit 1.5 x the straight-line time |
 | decision interval | 1 s |
@@ -59,7 +59,7 @@ class PathPlan(TaskCore):
         return collections.OrderedDict(
             situation=specs.BoundedArray((MAP_SIZE, MAP_SIZE, 3 * FRAMES), np.uint8, 0, 255,
                                          "situation"),
-            state=specs.Array((6,), float, "state"))
+            state=specs.Array((8,), float, "state"))
 
     # ------------------------------------------------------------------ episode
 
@@ -132,7 +132,7 @@ class PathPlan(TaskCore):
         forward, left = to_body_frame(offset[:, 0], offset[:, 1], course)
         state = np.column_stack([forward, left, np.hypot(offset[:, 0], offset[:, 1]),
                                  world.field("roll")[:, 0], world.field("airspeed")[:, 0],
-                                 self._threat_here(xy)])
+                                 self._threat_here(xy), np.cos(course), np.sin(course)])
         return collections.OrderedDict(situation=self.maps.copy(), state=state)
 
     def threat_units(self, copy: int = 0) -> situation.Units:

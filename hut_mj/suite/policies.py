@@ -1,5 +1,7 @@
-"""Scripted policies for every suite: ``random`` and ``heuristic`` (what a user watches first;
-the learned and MPC followers live in ``control/`` and ``rl/``).
+"""Policies by name for every suite: the scripted ``random`` and ``heuristic`` (what a user
+watches first), and, per domain, the ones that live in ``control/`` and ``rl/``: any flocking
+follower (``mpc``, ``greedy``, ``imitation``, the shipped ``cacer`` and ``ddpg``, a ``*.pt``
+checkpoint), and the pathplan planners (the shipped ``d3qn``, ``astar``, ``straight``).
 
 A policy is ``policy(observation) -> action`` for one copy, made by ``make(name, domain,
 action_spec, seed)``.
@@ -78,4 +80,32 @@ def make(name: str, domain: str, action_spec, seed: int = 0):
         return _random(action_spec, seed)
     if name == "heuristic":
         return _HEURISTICS[domain]
-    raise ValueError(f"unknown policy {name!r}; choose one of {', '.join(POLICIES)}")
+    if domain == "flocking":
+        from control.followers import FOLLOWERS, resolve
+
+        if name in FOLLOWERS or name.endswith(".pt") or ":" in name:
+            return resolve(name)
+        extra = sorted(FOLLOWERS)
+    elif domain == "pathplan":
+        if name in PATHPLAN_POLICIES or name.endswith(".pt"):
+            return _pathplan_policy(name)
+        extra = list(PATHPLAN_POLICIES)
+    else:
+        extra = []
+    raise ValueError(f"unknown policy {name!r} for {domain}; choose one of "
+                     f"{', '.join(list(POLICIES) + extra)}")
+
+
+PATHPLAN_POLICIES = ("d3qn", "astar", "straight")
+
+
+def _pathplan_policy(name: str):
+    from control import paths
+
+    if name == "astar":
+        return paths.AStar()
+    if name == "straight":
+        return paths.StraightLine()
+    from rl.policies import planner
+
+    return planner(name)

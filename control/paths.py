@@ -1,0 +1,505 @@
+"""Classical baselines for ``pathplan/navigate`` and the harness that scores any planner on it.
+
+The D3QN planner of the paper (sec. 5.2) learns to fly from the situation map to the
+destination while keeping out of radar and SAM coverage. Two classical references bracket it:
+
+  - ``StraightLine``: steer at the destination and ignore the threats (the shortest path, the
+    exposure a planner has to beat);
+  - ``AStar``: A* on the situation map itself, with the red channel (combined threat Ts) as a
+    cost, replanned every decision and followed by pure pursuit (what a planner that *knows*
+    the threat field does).
+
+A policy here is any object with ``reset()`` and ``__call__(observation) -> action``, like the
+flocking followers of ``control.followers``: ``observation`` is the task's dict for one
+environment (``situation`` (84, 84, 12) uint8, ``state`` (6,) or (8,), see below) or for N
+batched copies (leading axis N), and the action the roll setpoint index (0, 1, 2 = -15, 0,
++15 deg) as an int, or an (N,) int array. The same object drives
+``hut_mj.suite.load("pathplan", "navigate")`` and ``hut_mj.suite.batched.BatchedEnv``.
+
+Geometry read from the observation (see ``hut_mj.situation``): the map is north-up (row 0 is
+the north edge, columns grow to the east) with square pixels; the UAV is a 3x3 green square and
+the destination a 3x3 blue one, centred on the pixel that holds each, so their centroids (newest
+frame) locate them to within a pixel. The bearing of a map point in the body frame is its map
+direction from the UAV minus the UAV's course on the map. That course is read from ``state``
+columns 6, 7 (cos, sin of the course) where the task provides them; with the 6-column state it
+is recovered as the map direction UAV -> destination minus the destination's body-frame bearing
+``atan2(left, forward)`` (good to about 1 deg while the two marks are 20 pixels apart or more).
+Neither needs the pixel size: with square pixels, directions are scale free. The pixel size is
+only used to turn the metric look-ahead into pixels, and is measured on the observation itself,
+``state`` distance / pixel distance UAV -> destination, rather than taken from how ``PathPlan``
+happens to size its ``MapFrame``: it holds for any map a task draws, and where it is coarse
+(near the destination) both policies steer from ``state`` alone.
+
+``evaluate`` flies N seeded episodes as N copies of ``BatchedEnv`` and scores each copy's first
+episode: arrival / shot down / time-out, threat exposure (integral of Ts at the UAV, s), time in
+radar and in SAM coverage (s), path length (m) and decisions; ``compare`` does that for several
+policies on the same seeds and ``format_table`` prints the result.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections import OrderedDict
+
+import numpy as np
+
+from hut_mj.suite import pathplan
+from hut_mj.suite.batched import BatchedEnv
+
+GRAVITY = 9.81
+STATE_SIZE = 6  # state columns every policy here needs
+COURSE = 6      # cos, sin of the course in the map frame, where the task's state has them
+_NEIGHBOURS = tuple((dr, dc, math.hypot(dr, dc)) for dr in (-1, 0, 1) for dc in (-1, 0, 1)
+                    if dr or dc)
+
+
+# ---------------------------------------------------------------------- observation helpers
+
+def _batch(observation) -> tuple[np.ndarray, np.ndarray | None, bool]:
+    """(state (N, 6), situation (N, 84, 84, 12) or None, batched) of an observation."""
+    try:
+        state = np.asarray(observation["state"], float)
+    except (KeyError, TypeError, IndexError):
+        raise ValueError("observation must be the pathplan dict with a 'state' entry") from None
+    batched = state.ndim == 2
+    state = state if batched else state[None]
+    if state.ndim != 2 or state.shape[1] < STATE_SIZE:
+        raise ValueError(f"state must be (k,) or (N, k) with k >= {STATE_SIZE}, got "
+                         f"{np.shape(observation['state'])}")
+    situation = None
+    if "situation" in observation:
+        situation = np.asarray(observation["situation"])
+        situation = situation if batched else situation[None]
+        if situation.ndim != 4 or situation.shape[0] != state.shape[0] or situation.shape[-1] < 3:
+            raise ValueError(f"situation must be (H, W, 3 k) or (N, H, W, 3 k) matching state, "
+                             f"got {np.shape(observation['situation'])}")
+    return state, situation, batched
+
+
+def _out(actions: np.ndarray, batched: bool):
+    actions = np.asarray(actions, int)
+    return actions if batched else int(actions[0])
+
+
+def _centroid(channel: np.ndarray) -> tuple[float, float] | None:
+    """(row, column) centroid of the lit pixels (> 127) of one channel, None when none is."""
+    rows, cols = np.nonzero(channel > 127)
+    if rows.size == 0:
+        return None
+    return float(rows.mean()), float(cols.mean())
+
+
+def locate(situation: np.ndarray) -> tuple[tuple[float, float] | None, tuple[float, float] | None]:
+    """(UAV, destination) pixel positions (row, column) on the newest map of a situation stack.
+
+    Args:
+        situation: (H, W, 3 k) uint8, the newest RGB map last (one copy, not a batch).
+
+    Returns:
+        The centroids of the green (UAV) and blue (destination) marks; None for a missing mark.
+    """
+    situation = np.asarray(situation)
+    if situation.ndim != 3 or situation.shape[-1] % 3:
+        raise ValueError(f"situation must be (H, W, 3 k), got {situation.shape}")
+    return _centroid(situation[..., -2]), _centroid(situation[..., -1])
+
+
+def map_angle(origin, target) -> float:
+    """Direction (rad, counter-clockwise from east) of pixel ``target`` seen from ``origin``,
+    both (row, column) on a north-up map."""
+    return math.atan2(origin[0] - target[0], target[1] - origin[1])
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def roll_index(bearing, roll, airspeed, gain: float = 2.0, lead: float = 0.3) -> np.ndarray:
+    """The roll setpoint index that turns towards a point at ``bearing`` (rad, left > 0).
+
+    A proportional law, roll = -gain * predicted bearing, mapped to the nearest of the task's
+    three rolls: that is a dead band of 7.5 deg / ``gain`` (3.75 deg by default) around the
+    bearing, wider than half the 6 deg one 15 deg-roll decision turns, so the aircraft levels
+    off instead of rocking. The predicted bearing adds the turn the present roll makes in
+    ``lead`` s (positive roll turns right, moving the point left), since the bank does not
+    unwind at once.
+
+    Args:
+        bearing, roll (rad), airspeed (m/s): arrays of the same shape.
+        gain: roll per bearing (dimensionless).
+        lead: s of the present turn rate added to the bearing.
+
+    Returns:
+        int array of indices into ``pathplan.ROLLS``.
+    """
+    rate = GRAVITY * np.tan(np.asarray(roll, float)) / np.maximum(np.asarray(airspeed, float), 1.0)
+    predicted = np.asarray(bearing, float) + lead * rate
+    wanted = -gain * predicted
+    return np.argmin(np.abs(wanted[..., None] - pathplan.ROLLS), axis=-1)
+
+
+def _check_steering(gain, lead) -> None:
+    if not (np.isfinite(gain) and gain > 0):
+        raise ValueError(f"gain must be > 0, got {gain}")
+    if not (np.isfinite(lead) and lead >= 0):
+        raise ValueError(f"lead must be >= 0 s, got {lead}")
+
+
+# ---------------------------------------------------------------------- policies
+
+class StraightLine:
+    """Steer straight at the destination, ignoring the threats.
+
+    Args:
+        gain, lead: the steering law (see ``roll_index``).
+    """
+
+    def __init__(self, gain: float = 2.0, lead: float = 0.3):
+        _check_steering(gain, lead)
+        self.gain, self.lead = gain, lead
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, observation):
+        state, _, batched = _batch(observation)
+        bearing = np.arctan2(state[:, 1], state[:, 0])
+        return _out(roll_index(bearing, state[:, 3], state[:, 4], self.gain, self.lead), batched)
+
+
+def plan_path(threat, start, goal, threat_weight: float = 20.0):
+    """Cheapest 8-connected grid path from ``start`` to ``goal`` through a threat field (A*).
+
+    An edge between neighbouring pixels u, v costs its length (1 or sqrt 2 pixels) times
+    1 + threat_weight * (Ts_u + Ts_v) / 2; every edge costs at least its length, so the
+    Euclidean distance to the goal is an admissible (and consistent) heuristic and the path
+    returned is optimal.
+
+    Args:
+        threat: (H, W) threat per pixel, >= 0 (Ts in 0..1: the red channel / 255).
+        start, goal: (row, column) integer pixels inside the grid.
+        threat_weight: extra cost per unit of Ts (>= 0).
+
+    Returns:
+        (path, cost): the pixels from ``start`` to ``goal`` inclusive as a list of (row,
+        column), and the path's total cost (pixels).
+    """
+    threat = np.asarray(threat, float)
+    if threat.ndim != 2 or threat.size == 0:
+        raise ValueError(f"threat must be a non-empty 2-D grid, got shape {threat.shape}")
+    if not np.isfinite(threat).all() or (threat < 0).any():
+        raise ValueError("threat must be finite and >= 0")
+    if not (np.isfinite(threat_weight) and threat_weight >= 0):
+        raise ValueError(f"threat_weight must be >= 0, got {threat_weight}")
+    height, width = threat.shape
+    cells = []
+    for name, cell in (("start", start), ("goal", goal)):
+        r, c = (int(v) for v in cell)
+        if not (0 <= r < height and 0 <= c < width):
+            raise ValueError(f"{name} {tuple(cell)} is outside the {height}x{width} grid")
+        cells.append((r, c))
+    (sr, sc), (gr, gc) = cells
+    half = (0.5 * threat_weight * threat).ravel().tolist()
+    rows, cols = np.mgrid[0:height, 0:width]
+    heuristic = np.hypot(rows - gr, cols - gc).ravel().tolist()
+    source, target = sr * width + sc, gr * width + gc
+    best = [math.inf] * (height * width)
+    parent = [-1] * (height * width)
+    closed = bytearray(height * width)
+    best[source] = 0.0
+    heap = [(heuristic[source], 0.0, source)]
+    pop, push = heapq.heappop, heapq.heappush
+    while heap:
+        _, cost, u = pop(heap)
+        if closed[u]:
+            continue
+        closed[u] = 1
+        if u == target:
+            break
+        r, c = divmod(u, width)
+        hu = half[u]
+        for dr, dc, length in _NEIGHBOURS:
+            rr, cc = r + dr, c + dc
+            if 0 <= rr < height and 0 <= cc < width:
+                v = rr * width + cc
+                if closed[v]:
+                    continue
+                new = cost + length * (1.0 + hu + half[v])
+                if new < best[v]:
+                    best[v] = new
+                    parent[v] = u
+                    push(heap, (new + heuristic[v], new, v))
+    path = [target]
+    while path[-1] != source:
+        path.append(parent[path[-1]])
+    return [divmod(v, width) for v in reversed(path)], best[target]
+
+
+class AStar:
+    """A* on the newest situation map, replanned every decision, followed by pure pursuit.
+
+    Each decision: find the UAV (green) and destination (blue) pixels, plan the cheapest path
+    between them over the red channel (``plan_path``), take the first path pixel at least
+    ``lookahead`` m from the UAV and steer at it with the law of ``roll_index``; within
+    ``lookahead`` of the destination (or when the path is shorter than that) steer at the
+    destination from ``state``, which is exact. Plans are cached by (threat map, start,
+    goal): a plan is reused until the UAV enters another pixel (every two or three decisions
+    at 25 m/s on the 60-70 m pixels of the default task). Fully deterministic.
+
+    Args:
+        threat_weight: extra cost per unit of Ts, per unit length (see ``plan_path``). A
+            straight crossing of a zone is worth a detour of ``threat_weight`` times its
+            integral of Ts along the way: the default 20 walks around a SAM kill zone
+            (Ts 0.2..1) at any sensible price, skirts the wide, weak radar fields (Ts <= 0.2)
+            when that costs a few hundred metres, and still crosses a wall of threats rather
+            than flying an absurd loop (and into the 1.5 x straight-line time limit).
+        lookahead: pure-pursuit look-ahead (m); about the 240 m turn radius of a 15 deg bank
+            at 25 m/s or more, so the aircraft can actually follow the point.
+        gain, lead: the steering law (see ``roll_index``).
+        cache_size: plans kept (0 disables the cache).
+    """
+
+    def __init__(self, threat_weight: float = 20.0, lookahead: float = 300.0,
+                 gain: float = 2.0, lead: float = 0.3, cache_size: int = 512):
+        if not (np.isfinite(threat_weight) and threat_weight >= 0):
+            raise ValueError(f"threat_weight must be >= 0, got {threat_weight}")
+        if not (np.isfinite(lookahead) and lookahead > 0):
+            raise ValueError(f"lookahead must be > 0 m, got {lookahead}")
+        if int(cache_size) != cache_size or cache_size < 0:
+            raise ValueError(f"cache_size must be an integer >= 0, got {cache_size}")
+        _check_steering(gain, lead)
+        self.threat_weight, self.lookahead = float(threat_weight), float(lookahead)
+        self.gain, self.lead = gain, lead
+        self.cache_size = int(cache_size)
+        self._cache: OrderedDict = OrderedDict()
+
+    def reset(self) -> None:
+        """Forget cached plans (they never go stale: the key is the whole threat map)."""
+        self._cache.clear()
+
+    def _plan(self, red: np.ndarray, start, goal):
+        key = (red.tobytes(), red.shape, start, goal)
+        if key in self._cache:
+            self._cache.move_to_end(key)
+            return self._cache[key]
+        path, _ = plan_path(red / 255.0, start, goal, self.threat_weight)
+        if self.cache_size:
+            self._cache[key] = path
+            if len(self._cache) > self.cache_size:
+                self._cache.popitem(last=False)
+        return path
+
+    def plan(self, observation) -> list:
+        """The planned path (list of (row, column) pixels, UAV first) of every copy; None for
+        a copy whose UAV or destination is not on the map."""
+        _, situation, _ = _batch(observation)
+        if situation is None:
+            raise ValueError("AStar needs the 'situation' map in the observation")
+        out = []
+        for image in situation:
+            uav, goal = locate(image)
+            if uav is None or goal is None:
+                out.append(None)
+                continue
+            start = tuple(int(round(v)) for v in uav)
+            end = tuple(int(round(v)) for v in goal)
+            out.append(self._plan(np.ascontiguousarray(image[..., -3]), start, end))
+        return out
+
+    def bearings(self, observation) -> np.ndarray:
+        """(N,) body-frame bearing (rad, left > 0) of each copy's pure-pursuit point."""
+        state, situation, _ = _batch(observation)
+        if situation is None:
+            raise ValueError("AStar needs the 'situation' map in the observation")
+        bearing = np.arctan2(state[:, 1], state[:, 0])
+        paths = self.plan(observation)
+        for i, (image, path) in enumerate(zip(situation, paths)):
+            if path is None or state[i, 2] <= self.lookahead:
+                continue
+            uav, goal = locate(image)
+            pixels = math.hypot(goal[0] - uav[0], goal[1] - uav[1])
+            if pixels < 1.0:
+                continue
+            metres_per_pixel = state[i, 2] / pixels
+            reach = max(self.lookahead / metres_per_pixel, 1.5)
+            point = next((p for p in path if math.hypot(p[0] - uav[0], p[1] - uav[1]) >= reach),
+                         None)
+            if point is None:
+                continue
+            if state.shape[1] >= COURSE + 2:  # the course as the task reports it
+                course = math.atan2(state[i, COURSE + 1], state[i, COURSE])
+            else:  # map direction to the destination - its body-frame bearing
+                course = map_angle(uav, goal) - bearing[i]
+            bearing[i] = _wrap(map_angle(uav, point) - course)
+        return bearing
+
+    def __call__(self, observation):
+        state, _, batched = _batch(observation)
+        actions = roll_index(self.bearings(observation), state[:, 3], state[:, 4], self.gain,
+                             self.lead)
+        return _out(actions, batched)
+
+
+# ---------------------------------------------------------------------- evaluation
+
+FIGURES = ("arrived", "shot_down", "timed_out", "threat_exposure", "radar_time", "sam_time",
+           "path_length", "decisions", "episode_return")
+
+
+def _check_count(name: str, value, minimum: int) -> int:
+    try:
+        ok = not isinstance(value, bool) and int(value) == value and value >= minimum
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _check_policy(policy, name: str = "policy") -> None:
+    if not callable(policy) or not callable(getattr(policy, "reset", None)):
+        raise ValueError(f"{name} must have reset() and __call__(observation), got {policy!r}")
+
+
+def evaluate(policy, episodes: int, seed: int, task_kwargs=None, progress: bool = False) -> dict:
+    """Score ``policy`` on ``episodes`` seeded ``pathplan/navigate`` episodes.
+
+    The episodes, seeded ``seed .. seed + episodes - 1``, run as the copies of one
+    ``BatchedEnv``; each copy counts for its first episode only (the env auto-resets a copy
+    that ends, and that copy is stepped on, but ignored, until every copy has ended once).
+    Per episode:
+
+      - ``arrived``: the last reward holds the +10 arrival bonus (``pathplan.ARRIVAL_REWARD``;
+        the zone penalties are at most -4, so a last reward above 10 - 4 - 1 is arrival);
+      - ``shot_down``: ended by the task (discount 0) without arrival;
+      - ``timed_out``: ended by the time limit (discount 1); exactly one of the three holds;
+      - ``threat_exposure`` (s): sum over decisions of Ts at the UAV after the decision times
+        the decision interval (the Ts the shoot-down draw used; the terminal observation for
+        the last decision);
+      - ``radar_time`` / ``sam_time`` (s): decisions rewarded -2 (inside a radar range only)
+        / -4 (inside a SAM kill zone), times the interval, with the arrival bonus removed;
+      - ``path_length`` (m): airspeed integrated over the episode (trapezoid rule per
+        decision). [design] With no wind and altitude held that is the ground track, and it
+        needs nothing the observation lacks (the world positions of a copy that ended are
+        already those of its next episode);
+      - ``decisions`` and ``episode_return`` (sum of rewards).
+
+    Args:
+        policy: ``reset()`` + ``__call__(batched observation) -> (N,) actions``; it always
+            sees all N copies.
+        episodes: number of episodes (>= 1).
+        seed: first seed (integer >= 0).
+        task_kwargs: ``PathPlan`` keyword arguments (distance, radars, sams).
+        progress: show a progress bar over decisions.
+
+    Returns:
+        dict: ``per_episode`` (figure -> list, one per episode), ``summary`` (success_rate,
+        shot_down_rate, timed_out_rate and, for every numeric figure, its mean and std), the
+        seeds, task_kwargs, decision interval and ``wall_seconds``.
+    """
+    episodes = _check_count("episodes", episodes, 1)
+    seed = _check_count("seed", seed, 0)
+    _check_policy(policy)
+    if task_kwargs is not None and not isinstance(task_kwargs, dict):
+        raise ValueError(f"task_kwargs must be a dict or None, got {task_kwargs!r}")
+    t0 = time.perf_counter()
+    env = BatchedEnv("pathplan", "navigate", episodes, seed=seed, task_kwargs=task_kwargs)
+    dt = env.core.decision_interval
+    step = env.reset()
+    policy.reset()
+    active = np.ones(episodes, bool)
+    figures = {name: np.zeros(episodes, bool if name in FIGURES[:3] else float)
+               for name in FIGURES}
+    speed = step.observation["state"][:, 4].copy()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=env.step_limit, desc="evaluate pathplan")
+    while active.any():
+        actions = np.asarray(policy(step.observation)).reshape(episodes)
+        step = env.step(actions)
+        last = step.last()
+        after = step.observation["state"]
+        if step.final_observation is not None:
+            after = np.where(last[:, None], step.final_observation["state"], after)
+        reward = step.reward
+        arrived = last & (reward > pathplan.ARRIVAL_REWARD + pathplan.SAM_REWARD - 1.0)
+        penalty = reward - np.where(arrived, pathplan.ARRIVAL_REWARD, 0.0)
+        on = active
+        figures["threat_exposure"][on] += after[on, 5] * dt
+        figures["radar_time"][on] += np.isclose(penalty, pathplan.RADAR_REWARD)[on] * dt
+        figures["sam_time"][on] += np.isclose(penalty, pathplan.SAM_REWARD)[on] * dt
+        figures["path_length"][on] += 0.5 * (speed + after[:, 4])[on] * dt
+        figures["decisions"][on] += 1
+        figures["episode_return"][on] += reward[on]
+        done = on & last
+        figures["arrived"][done] = arrived[done]
+        figures["shot_down"][done] = ~arrived[done] & (step.discount[done] == 0.0)
+        figures["timed_out"][done] = ~arrived[done] & (step.discount[done] != 0.0)
+        active &= ~last
+        speed = step.observation["state"][:, 4].copy()  # fresh episodes start from here
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    per_episode = {name: (value.astype(int).tolist() if name == "decisions"
+                          else value.tolist()) for name, value in figures.items()}
+    summary = dict(success_rate=float(figures["arrived"].mean()),
+                   shot_down_rate=float(figures["shot_down"].mean()),
+                   timed_out_rate=float(figures["timed_out"].mean()))
+    for name in FIGURES[3:]:
+        summary[name] = dict(mean=float(figures[name].mean()), std=float(figures[name].std()))
+    return dict(episodes=episodes, seeds=list(range(seed, seed + episodes)),
+                task_kwargs=dict(task_kwargs or {}), decision_interval=dt,
+                per_episode=per_episode, summary=summary,
+                wall_seconds=time.perf_counter() - t0)
+
+
+def compare(policies: dict, episodes: int = 20, seed: int = 0, task_kwargs=None,
+            progress: bool = False) -> dict:
+    """``evaluate`` every policy on the same seeded episodes.
+
+    Args:
+        policies: name -> policy (at least one).
+        episodes, seed, task_kwargs, progress: as for ``evaluate``.
+
+    Returns:
+        dict with ``policies`` (the names, in order), ``episodes``, ``seeds``, ``task_kwargs``
+        and ``results[name]`` (that policy's ``evaluate`` dict).
+    """
+    if not isinstance(policies, dict) or not policies:
+        raise ValueError("policies must be a non-empty dict of name -> policy")
+    episodes = _check_count("episodes", episodes, 1)
+    seed = _check_count("seed", seed, 0)
+    for name, policy in policies.items():  # fail before any episode
+        _check_policy(policy, f"policy {name!r}")
+    results = {name: evaluate(policy, episodes, seed, task_kwargs, progress)
+               for name, policy in policies.items()}
+    return dict(policies=list(policies), episodes=episodes,
+                seeds=list(range(seed, seed + episodes)), task_kwargs=dict(task_kwargs or {}),
+                results=results)
+
+
+def format_table(result: dict) -> str:
+    """A plain-text table of a ``compare`` result (or of one ``evaluate`` result)."""
+    if "summary" in result:  # one evaluate() result
+        result = dict(policies=["policy"], episodes=result["episodes"], seeds=result["seeds"],
+                      results={"policy": result})
+    head = (f"{'policy':12} {'success':>8} {'shot':>6} {'timeout':>8} {'exposure (s)':>13} "
+            f"{'std':>6} {'radar (s)':>10} {'SAM (s)':>8} {'path (m)':>9} {'decisions':>10} "
+            f"{'wall (s)':>9}")
+    lines = [head, "-" * len(head)]
+    for name in result["policies"]:
+        r = result["results"][name]
+        s = r["summary"]
+        lines.append(f"{name:12} {100 * s['success_rate']:7.1f}% {100 * s['shot_down_rate']:5.1f}%"
+                     f" {100 * s['timed_out_rate']:7.1f}% {s['threat_exposure']['mean']:13.2f} "
+                     f"{s['threat_exposure']['std']:6.2f} {s['radar_time']['mean']:10.1f} "
+                     f"{s['sam_time']['mean']:8.1f} {s['path_length']['mean']:9.0f} "
+                     f"{s['decisions']['mean']:10.1f} {r['wall_seconds']:9.1f}")
+    lines.append(f"({result['episodes']} episodes per policy, seeds {result['seeds'][0]}.."
+                 f"{result['seeds'][-1]}, the same for every policy; means over episodes)")
+    return "\n".join(lines)

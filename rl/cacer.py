@@ -1,0 +1,73 @@
+"""CACER: the continuous actor-critic learning automaton (CACLA) with experience replay
+(paper sec. 5.1).
+
+Per mini-batch of transitions (s, a, r, s', done) drawn from the FIFO replay memory:
+
+1. TD error ``d = r + gamma V'(s') (1 - done) - V(s)``, V' the critic's slowly tracking target
+   copy (our stabiliser; ``tau = 1`` recovers the plain critic);
+2. the critic moves V(s) towards ``r + gamma V'(s')`` (mean squared TD error);
+3. the actor moves Act(s) towards the taken action ``a`` only for the transitions with
+   ``d > 0`` (CACLA's rule: the action turned out better than expected), by mean squared
+   error on those; with none positive the actor does not move.
+
+Acting: ``a ~ N(Act(s), sigma)`` clipped to [-1, 1], the normalised action range.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import torch
+from torch import nn
+
+from rl.flocking import FlockingConfig, GaussianActing, transitions
+from rl.networks import Actor, ValueCritic, soft_update
+
+
+class CACER(GaussianActing):
+    """The CACER agent (networks, optimisers, act and update).
+
+    Args:
+        config: shared flocking hyperparameters.
+        observation_size, action_size: network input and output sizes.
+    """
+
+    algo = "cacer"
+
+    def __init__(self, config: FlockingConfig, observation_size: int, action_size: int):
+        self.config = config
+        self.actor = Actor(observation_size, action_size, config.hidden)
+        self.critic = ValueCritic(observation_size, config.hidden)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        self.actor_optimizer = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
+        self.critic_optimizer = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
+
+    def update(self, batch: dict[str, torch.Tensor]) -> dict[str, float]:
+        """One CACER update on a mini-batch; returns losses and the share of d > 0."""
+        s, a, r, s2, done = transitions(batch)
+        with torch.no_grad():
+            target = r + self.config.gamma * (1.0 - done) * self.critic_target(s2)
+        value = self.critic(s)
+        td_error = (target - value).detach()
+        critic_loss = nn.functional.mse_loss(value, target)
+        self.critic_optimizer.zero_grad()
+        critic_loss.backward()
+        self.critic_optimizer.step()
+
+        positive = td_error > 0
+        actor_loss = torch.zeros(())
+        if positive.any():
+            actor_loss = ((self.actor(s[positive]) - a[positive]) ** 2).sum(-1).mean()
+            self.actor_optimizer.zero_grad()
+            actor_loss.backward()
+            self.actor_optimizer.step()
+        soft_update(self.critic_target, self.critic, self.config.tau)
+        return dict(critic_loss=critic_loss.item(), actor_loss=actor_loss.item(),
+                    positive_fraction=positive.float().mean().item(),
+                    value=value.mean().item())
+
+    def modules(self) -> dict[str, nn.Module]:
+        return dict(actor=self.actor, critic=self.critic, critic_target=self.critic_target)
+
+    def optimizers(self) -> dict[str, torch.optim.Optimizer]:
+        return dict(actor=self.actor_optimizer, critic=self.critic_optimizer)

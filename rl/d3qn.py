@@ -1,0 +1,206 @@
+"""D3QN: dueling double deep Q-learning for the path planner (paper sec. 5.2) on the
+``pathplan/navigate`` suite.
+
+Per mini-batch of transitions (maps, state, a, r, maps', state', done) from the FIFO replay:
+
+1. double-DQN target ``y = r + gamma Q'(s', argmax_a Q(s', a)) (1 - done)``: the online network
+   picks the next action, the target network (a copy refreshed every ``target_every`` updates)
+   values it;
+2. the online network moves Q(s, a) towards y (Huber loss, gradient norm clipped);
+3. acting is epsilon-greedy, epsilon decaying linearly from ``epsilon_start`` to
+   ``epsilon_end`` over the first ``epsilon_fraction`` of the training episodes.
+
+Network (``rl.networks.DuelingQNetwork``): four conv layers over the 84 x 84 x 12 stack of
+situation maps, then two fully connected layers in each of the value and advantage streams.
+Beside the maps the streams get low-dimensional features (our addition, see ``features``).
+
+Training reward (our choice, documented): the task's reward (-2 radar, -4 SAM per decision, +10
+on arrival) times ``reward_scale`` plus potential-based shaping ``gamma phi(s') - phi(s)``,
+``phi = -distance / shaping_distance``; potential-based shaping leaves the optimal policy
+unchanged (Ng et al. 1999) and turns the sparse arrival bonus into a signal on every decision.
+Evaluation always reports the task's own reward and figures.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from hut_mj.suite import pathplan
+from rl.networks import DuelingQNetwork
+
+#: low-dimensional features: the scaled state (8) and threat probes (3 bearings x 3 ranges)
+PROBE_BEARINGS = np.radians([-45.0, 0.0, 45.0])
+PROBE_PIXELS = np.array([3.0, 6.0, 10.0])
+FEATURE_SIZE = 8 + PROBE_BEARINGS.size * PROBE_PIXELS.size
+ACTIONS = len(pathplan.ROLLS)
+
+
+@dataclass
+class D3QNConfig:
+    """Hyperparameters of D3QN on the path-planning suite.
+
+    Attributes:
+        task: pathplan task trained on.
+        seed: seeds the network, exploration, replay sampling and training scenarios.
+        episodes: training episodes.
+        num_envs: batched copies stepped together.
+        gamma: discount per 1 s decision.
+        lr: Adam learning rate.
+        batch_size: mini-batch per update.
+        buffer_size: FIFO replay capacity (transitions; about 106 kB each).
+        warmup: transitions before learning starts.
+        updates_per_step: gradient updates per batched step (4 per 16 copies: one per 4
+            decisions, DQN's usual replay ratio; one per 16 learned nothing in 300 episodes).
+        target_every: updates between target-network refreshes.
+        epsilon_start, epsilon_end, epsilon_fraction: the linear epsilon schedule.
+        reward_scale: factor on the task reward.
+        shaping_distance: metres of progress worth 1 in the shaping potential.
+        stream_width: hidden width of each dueling stream.
+        max_grad_norm: gradient clipping.
+        checkpoint_every, log_every: episodes between checkpoints / log rows.
+    """
+
+    task: str = "navigate"
+    seed: int = 0
+    episodes: int = 1000
+    num_envs: int = 16
+    gamma: float = 0.98
+    lr: float = 2.5e-4
+    batch_size: int = 32
+    buffer_size: int = 40_000
+    warmup: int = 2_000
+    updates_per_step: int = 4
+    target_every: int = 500
+    epsilon_start: float = 1.0
+    epsilon_end: float = 0.03
+    epsilon_fraction: float = 0.4
+    reward_scale: float = 0.25
+    shaping_distance: float = 250.0
+    stream_width: int = 256
+    max_grad_norm: float = 10.0
+    checkpoint_every: int = 250
+    log_every: int = 50
+
+
+def features(state: np.ndarray, maps: np.ndarray) -> np.ndarray:
+    """Low-dimensional network input from pathplan observations (batched, (N, 8) and
+    (N, 84, 84, 12)).
+
+    The scaled state (destination forward/left and distance in km, roll, airspeed offset,
+    threat here, course cos/sin), and threat probes: the newest map's red channel read at
+    3, 6 and 10 pixels (about 0.2-0.8 km) ahead, 45 deg left and 45 deg right of the course,
+    from the aircraft's pixel (the green mark). They are read off the observation (nothing
+    privileged) and spare the network learning map geometry from scratch.
+    """
+    state = np.asarray(state, float)
+    maps = np.asarray(maps)
+    n = state.shape[0]
+    scaled = np.column_stack([state[:, 0] / 1000, state[:, 1] / 1000, state[:, 2] / 1000,
+                              state[:, 3] / 0.3, (state[:, 4] - pathplan.SPEED) / 5,
+                              state[:, 5], state[:, 6], state[:, 7]])
+    newest = maps[..., -3:]
+    green = newest[..., 1] > 0
+    size = maps.shape[1]
+    rows, cols = np.indices((size, size))
+    count = np.maximum(green.sum(axis=(1, 2)), 1)
+    row0 = (green * rows).sum(axis=(1, 2)) / count
+    col0 = (green * cols).sum(axis=(1, 2)) / count
+    course = np.arctan2(state[:, 7], state[:, 6])
+    angle = course[:, None, None] + PROBE_BEARINGS[None, :, None]          # (N, 3, 1)
+    col = np.rint(col0[:, None, None] + np.cos(angle) * PROBE_PIXELS).astype(int)
+    row = np.rint(row0[:, None, None] - np.sin(angle) * PROBE_PIXELS).astype(int)
+    inside = (row >= 0) & (row < size) & (col >= 0) & (col < size)
+    index = np.arange(n)[:, None, None]
+    red = newest[index, np.clip(row, 0, size - 1), np.clip(col, 0, size - 1), 0] / 255.0
+    probes = np.where(inside, red, 0.0).reshape(n, -1)
+    return np.column_stack([scaled, probes]).astype(np.float32)
+
+
+def double_q_target(online_next: torch.Tensor, target_next: torch.Tensor, reward: torch.Tensor,
+                    done: torch.Tensor, gamma: float) -> torch.Tensor:
+    """Double-DQN target: the online network's greedy next action, valued by the target
+    network; no bootstrap from terminal transitions."""
+    best = online_next.argmax(dim=-1, keepdim=True)
+    return reward + gamma * (1.0 - done) * target_next.gather(1, best).squeeze(1)
+
+
+class D3QN:
+    """The D3QN agent (online and target networks, optimiser, act and update).
+
+    Args:
+        config: hyperparameters.
+        channels: situation-stack channels (12).
+        feature_size: low-dimensional features (``FEATURE_SIZE``).
+        actions: discrete actions (3).
+    """
+
+    algo = "d3qn"
+
+    def __init__(self, config: D3QNConfig, channels: int = 3 * pathplan.FRAMES,
+                 feature_size: int = FEATURE_SIZE, actions: int = ACTIONS):
+        self.config = config
+        self.actions = actions
+        self.q = DuelingQNetwork(channels, feature_size, actions, config.stream_width)
+        self.q_target = copy.deepcopy(self.q).requires_grad_(False)
+        self.optimizer = torch.optim.Adam(self.q.parameters(), lr=config.lr)
+        self.updates = 0
+
+    def epsilon(self, episodes: int) -> float:
+        """The exploration rate after ``episodes`` training episodes."""
+        c = self.config
+        progress = min(episodes / max(c.epsilon_fraction * c.episodes, 1.0), 1.0)
+        return c.epsilon_start + progress * (c.epsilon_end - c.epsilon_start)
+
+    def act(self, maps: np.ndarray, feats: np.ndarray, random: np.random.Generator | None = None,
+            epsilon: float = 0.0) -> np.ndarray:
+        """Greedy actions (N,), each replaced by a uniform one with probability epsilon."""
+        with torch.no_grad():
+            q = self.q(torch.from_numpy(np.ascontiguousarray(maps)), torch.from_numpy(feats))
+        action = q.argmax(dim=-1).numpy()
+        if random is not None and epsilon > 0:
+            explore = random.uniform(size=action.shape) < epsilon
+            action = np.where(explore, random.integers(0, self.actions, action.shape), action)
+        return action
+
+    def update(self, batch: dict[str, torch.Tensor]) -> dict[str, float]:
+        """One double-DQN update on a mini-batch; returns the loss and mean Q."""
+        maps, feats, action, reward = (batch[k] for k in ("maps", "features", "action",
+                                                           "reward"))
+        next_maps = torch.cat([maps[..., 3:], batch["next_frame"]], dim=-1)
+        next_feats, done = batch["next_features"], batch["done"]
+        with torch.no_grad():
+            target = double_q_target(self.q(next_maps, next_feats),
+                                     self.q_target(next_maps, next_feats), reward, done,
+                                     self.config.gamma)
+        q = self.q(maps, feats).gather(1, action.long().unsqueeze(1)).squeeze(1)
+        loss = nn.functional.smooth_l1_loss(q, target)
+        self.optimizer.zero_grad()
+        loss.backward()
+        nn.utils.clip_grad_norm_(self.q.parameters(), self.config.max_grad_norm)
+        self.optimizer.step()
+        self.updates += 1
+        if self.updates % self.config.target_every == 0:
+            self.q_target.load_state_dict(self.q.state_dict())
+        return dict(loss=loss.item(), q=q.mean().item())
+
+    def modules(self) -> dict[str, nn.Module]:
+        return dict(q=self.q, q_target=self.q_target)
+
+    def optimizers(self) -> dict[str, torch.optim.Optimizer]:
+        return dict(q=self.optimizer)
+
+
+def potential(distance: np.ndarray, config: D3QNConfig) -> np.ndarray:
+    """The shaping potential phi(s) = -distance / shaping_distance."""
+    return -np.asarray(distance) / config.shaping_distance
+
+
+def max_decisions(task_kwargs: dict | None = None) -> int:
+    core = pathplan.PathPlan(**(task_kwargs or {}))
+    return int(math.ceil(core.time_limit / core.decision_interval))

@@ -1,0 +1,206 @@
+"""``hut experiment NAME``: the paper's learning experiments, each writing PNG plots and JSON.
+
+  learning-curves   Fig. 10(b) analogue: GAve (averaged reward over the last 100 episodes) of
+                    CACER and DDPG over training, several seeds, mean and spread
+  followers         Fig. 10(c) analogue: the followers harness with CACER and DDPG beside MPC,
+                    greedy and imitation in the three heading conditions
+  pathplan          D3QN on held-out seeded pathplan scenarios beside A* on the same situation
+                    map and the straight line: success rate, threat exposure, path length
+
+Every experiment is seeded; ``learning-curves`` reuses finished runs in ``runs_dir`` (same
+algorithm, seed and configuration) instead of retraining them.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+from hut_mj.outputs import save_figure, write_json
+
+EXPERIMENTS = ("learning-curves", "followers", "pathplan")
+FLOCKING_FOLLOWERS = ("cacer", "ddpg", "mpc", "greedy", "imitation")
+HELD_OUT_SEED = 10_000  # pathplan evaluation scenarios: never used in training (rl.train)
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def read_curve(run_dir) -> tuple[np.ndarray, np.ndarray]:
+    """(episodes, GAve) logged by a run."""
+    with open(Path(run_dir) / "progress.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    return (np.array([float(r["episode"]) for r in rows]),
+            np.array([float(r["gave"]) for r in rows]))
+
+
+def _finished(run_dir: Path, config) -> bool:
+    """Whether ``run_dir`` holds a finished run of exactly ``config``."""
+    from rl.runs import config_dict
+
+    try:
+        saved = json.loads((run_dir / "config.json").read_text())["config"]
+    except (OSError, ValueError, KeyError):
+        return False
+    return (run_dir / "policy.pt").is_file() and saved == config_dict(config)
+
+
+def episodes_to_reach(episodes: np.ndarray, gave: np.ndarray, level: float) -> float:
+    """First logged episode count at which the curve reaches ``level`` (inf if never)."""
+    hit = np.flatnonzero(gave >= level)
+    return float(episodes[hit[0]]) if hit.size else float("inf")
+
+
+def FLOCKING_CONFIG(seed: int):
+    """The configuration every learning-curve run uses (the defaults, one seed each)."""
+    from rl.flocking import FlockingConfig
+
+    return FlockingConfig(seed=seed)
+
+
+def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs",
+                    out_dir="out/learning-curves", progress: bool = True) -> dict:
+    """Train (or reuse) CACER and DDPG on every seed; GAve mean and spread over seeds."""
+    from rl.train import train_flocking
+
+    curves, summaries = {}, {}
+    for algo in ("cacer", "ddpg"):
+        per_seed = []
+        for seed in seeds:
+            config = FLOCKING_CONFIG(seed)
+            if episodes is not None:
+                config.episodes = episodes
+            run_dir = Path(runs_dir) / f"{algo}-seed{seed}"
+            if not _finished(run_dir, config):
+                summaries[f"{algo}/{seed}"] = train_flocking(algo, config, run_dir,
+                                                             progress=progress)
+            per_seed.append(read_curve(run_dir))
+        length = min(len(e) for e, _ in per_seed)
+        grid = per_seed[0][0][:length]
+        values = np.array([g[:length] for _, g in per_seed])
+        curves[algo] = dict(episodes=grid.tolist(), mean=values.mean(0).tolist(),
+                            std=values.std(0).tolist(), per_seed=values.tolist(),
+                            final_mean=float(values[:, -1].mean()),
+                            final_std=float(values[:, -1].std()))
+    ddpg_final = curves["ddpg"]["final_mean"]
+    reach = {algo: episodes_to_reach(np.array(c["episodes"]), np.array(c["mean"]), ddpg_final)
+             for algo, c in curves.items()}
+    result = dict(seeds=list(seeds), curves=curves, training=summaries,
+                  episodes_to_reach_ddpg_final=reach,
+                  cacer_reaches_ddpg_final_first=reach["cacer"] < reach["ddpg"])
+    out = Path(out_dir)
+    write_json(out / "learning_curves.json", result)
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for algo, colour in (("cacer", "tab:blue"), ("ddpg", "tab:orange")):
+        c = curves[algo]
+        x, m, s = np.array(c["episodes"]), np.array(c["mean"]), np.array(c["std"])
+        ax.plot(x, m, color=colour, label=f"{algo.upper()} (mean of {len(seeds)} seeds)")
+        ax.fill_between(x, m - s, m + s, color=colour, alpha=0.2)
+    ax.axhline(ddpg_final, color="grey", lw=0.8, ls="--", label="DDPG final GAve")
+    ax.set(xlabel="training episodes", ylabel="GAve (averaged reward, last 100 episodes)",
+           title="flocking: learning curves (shaded: +-1 std over seeds)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    save_figure(fig, out / "learning_curves.png", dpi=110)
+    plt.close(fig)
+    return result
+
+
+def followers(episodes: int = 10, seed: int = 0, names=FLOCKING_FOLLOWERS,
+              out_dir="out/followers", progress: bool = True) -> dict:
+    """The followers harness with the learned followers; checks the paper's claim."""
+    from control import compare
+
+    result = compare.compare(list(names), episodes=episodes, seed=seed, progress=progress)
+    claims = {}
+    for learned in [n for n in ("cacer", "ddpg") if n in names]:
+        for condition in result["conditions"]:
+            mine = result["results"][learned][condition]["reward"]
+            for baseline in [n for n in ("greedy", "imitation") if n in names]:
+                theirs = result["results"][baseline][condition]["reward"]
+                claims[f"{learned}>{baseline}/{condition}"] = dict(
+                    higher_mean=mine["mean"] > theirs["mean"],
+                    lower_std=mine["std"] < theirs["std"])
+    result["claims"] = claims
+    result["all_claims_hold"] = all(v["higher_mean"] and v["lower_std"] for v in claims.values())
+    out = Path(out_dir)
+    write_json(out / "followers.json", result)
+    compare.plot(result, out / "followers.png")
+    return result
+
+
+def pathplan(episodes: int = 50, seed: int = HELD_OUT_SEED, out_dir="out/pathplan",
+             progress: bool = True, planners=None) -> dict:
+    """D3QN, A* and the straight line on the same held-out scenarios."""
+    from control import paths
+    from rl.policies import planner
+
+    policies = planners or {"d3qn": planner("d3qn"), "astar": paths.AStar(),
+                            "straight": paths.StraightLine()}
+    result = paths.compare(policies, episodes=episodes, seed=seed, progress=progress)
+    out = Path(out_dir)
+    write_json(out / "pathplan.json", result)
+    plt = _pyplot()
+    names = list(policies)
+    summary = {n: result["results"][n]["summary"] for n in names}
+    fig, axes = plt.subplots(1, 3, figsize=(11, 3.6))
+    panels = (("success_rate", "arrived (fraction)"), ("threat_exposure", "threat exposure (s)"),
+              ("path_length", "path length (m)"))
+    for ax, (key, label) in zip(axes, panels):
+        values = [summary[n][key] if key == "success_rate" else summary[n][key]["mean"]
+                  for n in names]
+        errors = None if key == "success_rate" else [summary[n][key]["std"] for n in names]
+        ax.bar(names, values, yerr=errors, color=["tab:green", "tab:blue", "tab:red"][:len(names)],
+               alpha=0.8, capsize=4)
+        ax.set_title(label)
+        ax.grid(alpha=0.3, axis="y")
+    fig.suptitle(f"path planning on {episodes} held-out scenarios (seeds {seed}..{seed + episodes - 1})")
+    fig.tight_layout()
+    save_figure(fig, out / "pathplan.png", dpi=110)
+    plt.close(fig)
+    return result
+
+
+def run(name: str, **kwargs) -> dict:
+    if name == "learning-curves":
+        return learning_curves(**kwargs)
+    if name == "followers":
+        return followers(**kwargs)
+    if name == "pathplan":
+        return pathplan(**kwargs)
+    raise ValueError(f"unknown experiment {name!r}; one of {', '.join(EXPERIMENTS)}")
+
+
+def format_result(name: str, result: dict) -> str:
+    """The experiment's figures as a plain-text table."""
+    if name == "followers":
+        from control import compare
+
+        lines = [compare.format_table(result)]
+        failed = [k for k, v in result["claims"].items()
+                  if not (v["higher_mean"] and v["lower_std"])]
+        lines.append("learned followers beat greedy and imitation (higher mean, lower std) in "
+                     f"every condition: {'yes' if not failed else 'no: ' + ', '.join(failed)}")
+        return "\n".join(lines)
+    if name == "pathplan":
+        from control import paths
+
+        return paths.format_table(result)
+    lines = [f"{'algo':6} {'final GAve':>11} {'std':>7} {'episodes to DDPG final':>23}"]
+    for algo, c in result["curves"].items():
+        lines.append(f"{algo:6} {c['final_mean']:11.4f} {c['final_std']:7.4f} "
+                     f"{result['episodes_to_reach_ddpg_final'][algo]:23.0f}")
+    lines.append(f"(seeds {', '.join(map(str, result['seeds']))}; GAve = averaged reward over "
+                 "the last 100 episodes)")
+    return "\n".join(lines)

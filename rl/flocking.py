@@ -1,0 +1,147 @@
+"""What CACER and DDPG share on the flocking suite: the hyperparameters (the paper compares
+them "with the same networks and parameters"), the observation features, the action scaling,
+and the learned follower that plugs into ``control.followers``.
+
+Each follower's 9-dimensional observation block is one sample: one policy is shared by every
+follower (the paper's followers fly fixed different altitudes so they can share it), so a policy
+trained with one follower flies any number of them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from hut_mj.suite import flocking
+
+STATE_SIZE = 9
+ACTION_SIZE = 2
+
+# fixed feature scaling (so a checkpoint's input means the same on every run): metres by 100,
+# speeds as the offset from 30 m/s over 10 m/s, angles in radians over 0.5 (roll) or 1 (heading)
+_OFFSET = np.array([0, 0, 0, 0, 30.0, 0, 30.0, 0, 0])
+_SCALE = np.array([100.0, 100.0, 1.0, 0.5, 10.0, 0.5, 10.0, 100.0, 0.5])
+
+
+@dataclass
+class FlockingConfig:
+    """Hyperparameters of CACER and DDPG on the flocking suite (shared by both).
+
+    Attributes:
+        task: flocking task trained on (``heading90``: initial heading differences in [-90,
+            90] deg, which holds the other two conditions; from ``follow``'s reversed starts
+            the follower falls ~1 km behind and cannot catch up within an episode).
+        seed: seeds the networks, the exploration and the training episodes.
+        episodes: training episodes (each 120 decisions).
+        num_envs: batched copies stepped together.
+        gamma: discount per 0.5 s decision (an effective horizon of ~16 s: a 90 deg rejoin).
+        reward_scale: the critic learns from ``reward_scale * r`` (a follower lost 1 km away
+            earns about -16 per decision; scaling keeps values near 1 and does not change the
+            optimal policy).
+        actor_lr, critic_lr: Adam learning rates.
+        batch_size: mini-batch drawn from the replay memory per update.
+        buffer_size: FIFO replay capacity (transitions; ~65 episodes of 64 copies: CACER's V(s)
+            is the value of the policies in the memory, so a short memory keeps its TD-error
+            test close to the current policy; with 200k CACER stalled at GAve -3).
+        warmup: transitions of uniformly random actions before learning starts.
+        updates_per_step: gradient updates per batched step (num_envs decisions).
+        exploration_sigma: std of the Gaussian exploration noise on the normalised action
+            (0.3: +-9 deg of roll, +-3 m/s; CACER only learns from the actions it tries).
+        tau: Polyak rate of the target networks (critic bootstrap; DDPG's actor target).
+        hidden: hidden widths of actor and critic (paper: 512-512-256).
+        checkpoint_every: episodes between checkpoints.
+        log_every: episodes between log rows.
+    """
+
+    task: str = "heading90"
+    seed: int = 0
+    episodes: int = 1600
+    num_envs: int = 64
+    gamma: float = 0.97
+    reward_scale: float = 0.1
+    actor_lr: float = 5e-4
+    critic_lr: float = 5e-4
+    batch_size: int = 128
+    buffer_size: int = 50_000
+    warmup: int = 6_400
+    updates_per_step: int = 8
+    exploration_sigma: float = 0.3
+    tau: float = 0.005
+    hidden: tuple[int, ...] = (512, 512, 256)
+    checkpoint_every: int = 400
+    log_every: int = 100
+
+
+class GaussianActing:
+    """Acting shared by CACER and DDPG: ``a ~ N(Act(s), sigma)`` clipped to [-1, 1]."""
+
+    actor: torch.nn.Module
+    config: FlockingConfig
+
+    def act(self, observation: np.ndarray, random: np.random.Generator | None = None
+            ) -> np.ndarray:
+        """Normalised actions for (B, obs) features; Gaussian exploration when ``random``."""
+        with torch.no_grad():
+            mean = self.actor(torch.from_numpy(observation)).numpy()
+        if random is None:
+            return mean
+        noise = random.normal(0.0, self.config.exploration_sigma, mean.shape)
+        return np.clip(mean + noise, -1.0, 1.0).astype(np.float32)
+
+
+def transitions(batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, ...]:
+    """(s, a, r, s', done) of a replay mini-batch."""
+    return tuple(batch[k] for k in ("observation", "action", "reward", "next_observation",
+                                    "done"))
+
+
+def features(state: np.ndarray) -> np.ndarray:
+    """Scaled network input from flocking observation blocks (..., 9)."""
+    return ((np.asarray(state, float) - _OFFSET) / _SCALE).astype(np.float32)
+
+
+class ActionScale:
+    """Normalised actions in [-1, 1]^2 <-> (roll rad, speed m/s) inside the task's bounds."""
+
+    def __init__(self):
+        low, high = flocking.Flocking().speed_band
+        self.low = np.array([-flocking.MAX_ROLL, low])
+        self.high = np.array([flocking.MAX_ROLL, high])
+
+    def to_env(self, normalised: np.ndarray) -> np.ndarray:
+        u = np.clip(normalised, -1.0, 1.0)
+        return self.low + (u + 1.0) * 0.5 * (self.high - self.low)
+
+    def to_normalised(self, action: np.ndarray) -> np.ndarray:
+        return 2.0 * (np.asarray(action) - self.low) / (self.high - self.low) - 1.0
+
+
+class LearnedFollower:
+    """A trained actor as a ``control.followers`` follower (deterministic: no exploration).
+
+    Args:
+        actor: the policy network (normalised actions).
+        name: shown in tables.
+    """
+
+    def __init__(self, actor: torch.nn.Module, name: str = "learned"):
+        self.actor = actor.eval()
+        self.name = name
+        self.scale = ActionScale()
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, observation) -> np.ndarray:
+        state = np.asarray(observation["state"], float)
+        batched = state.ndim == 2
+        blocks = (state if batched else state[None]).reshape(-1, STATE_SIZE)
+        if not np.all(np.isfinite(blocks)):
+            raise ValueError("flocking observation contains NaN or inf; the follower cannot act")
+        with torch.no_grad():
+            u = self.actor(torch.from_numpy(features(blocks))).numpy().astype(float)
+        action = self.scale.to_env(u).reshape(state.shape[0] if batched else 1, -1)
+        return action if batched else action[0]
+

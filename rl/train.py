@@ -1,0 +1,298 @@
+"""Training on the batched suites: ``hut train flocking --algo cacer|ddpg`` and
+``hut train pathplan --algo d3qn``.
+
+A run is seeded (networks, exploration, replay sampling and the training episodes all follow
+``config.seed``), steps ``num_envs`` copies of the task together on ``mujoco.batch.Batch``,
+shows a progress bar with the live GAve (the averaged episode reward over the last 100
+episodes), logs CSV and TensorBoard rows, and writes its checkpoints atomically (see
+``rl.runs``). Resuming restores networks, optimisers, counters and generators and starts fresh
+episodes; the replay memory is refilled (it is not checkpointed).
+"""
+
+from __future__ import annotations
+
+import collections
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from hut_mj.suite.batched import BatchedEnv
+from rl import checkpoint as ckpt
+from rl import runs
+from rl.flocking import ACTION_SIZE, STATE_SIZE, ActionScale, FlockingConfig, features
+from rl.replay import ReplayBuffer
+
+GAVE_WINDOW = 100  # episodes averaged into GAve, as in the paper
+
+
+def flocking_agent(algo: str, config: FlockingConfig):
+    if algo == "cacer":
+        from rl.cacer import CACER
+
+        return CACER(config, STATE_SIZE, ACTION_SIZE)
+    if algo == "ddpg":
+        from rl.ddpg import DDPG
+
+        return DDPG(config, STATE_SIZE, ACTION_SIZE)
+    raise ValueError(f"flocking trains 'cacer' or 'ddpg', not {algo!r}")
+
+
+def episode_seeds(seed: int, start_episode: int, count: int) -> list[int]:
+    """Scenario seeds of the training copies: disjoint from the evaluation seeds (0-9999)."""
+    return [1_000_000 + 100_000 * seed + start_episode + i for i in range(count)]
+
+
+class Bookkeeper:
+    """Episode accounting shared by the training loops: GAve, progress bar, log rows and the
+    checkpoint schedule."""
+
+    def __init__(self, run: runs.Run, config, algo: str, episodes: int, decisions: int,
+                 updates: int, wall_before: float, progress: bool):
+        self.run, self.config = run, config
+        self.episodes, self.decisions, self.updates = episodes, decisions, updates
+        self.wall_before = wall_before
+        self.started = time.perf_counter()
+        self.recent = collections.deque(maxlen=GAVE_WINDOW)
+        self.recent_success = collections.deque(maxlen=GAVE_WINDOW)
+        self.losses: dict[str, list[float]] = collections.defaultdict(list)
+        self.next_log = (episodes // config.log_every + 1) * config.log_every
+        self.next_checkpoint = (episodes // config.checkpoint_every + 1) * config.checkpoint_every
+        self.bar = tqdm(total=config.episodes, initial=episodes, desc=f"train {algo}",
+                        disable=not progress, unit="ep")
+
+    @property
+    def wall(self) -> float:
+        return self.wall_before + time.perf_counter() - self.started
+
+    def progress(self) -> dict:
+        return dict(episodes=self.episodes, decisions=self.decisions, updates=self.updates,
+                    wall_seconds=self.wall)
+
+    def update(self, metrics: dict[str, float]) -> None:
+        self.updates += 1
+        for key, value in metrics.items():
+            self.losses[key].append(value)
+
+    def episode(self, score: float, success: bool | None = None) -> None:
+        self.recent.append(score)
+        if success is not None:
+            self.recent_success.append(float(success))
+        self.episodes += 1
+        self.bar.update(1)
+
+    def gave(self) -> float:
+        return float(np.mean(self.recent)) if self.recent else float("nan")
+
+    def after_step(self, save) -> None:
+        """Refresh the bar; log and checkpoint when their episode counts are passed."""
+        if not self.recent:
+            return
+        extra = {}
+        if self.recent_success:
+            extra["success_rate"] = float(np.mean(self.recent_success))
+        self.bar.set_postfix(GAve=f"{self.gave():.3f}", **{k: f"{v:.2f}" for k, v in extra.items()})
+        if self.episodes >= self.next_log:
+            wall = self.wall
+            self.run.log(dict(episode=self.episodes, decisions=self.decisions,
+                              updates=self.updates, gave=self.gave(), **extra,
+                              wall_seconds=wall,
+                              decisions_per_second=self.decisions / max(wall, 1e-9),
+                              **{k: float(np.mean(v)) for k, v in self.losses.items()}))
+            self.losses.clear()
+            while self.next_log <= self.episodes:
+                self.next_log += self.config.log_every
+        if self.episodes >= self.next_checkpoint:
+            save()
+            while self.next_checkpoint <= self.episodes:
+                self.next_checkpoint += self.config.checkpoint_every
+
+    def summary(self, algo: str) -> dict:
+        self.bar.close()
+        wall = self.wall
+        out = dict(algo=algo, run=str(self.run.directory), episodes=self.episodes,
+                   decisions=self.decisions, updates=self.updates, final_gave=self.gave(),
+                   wall_seconds=wall, decisions_per_second=self.decisions / max(wall, 1e-9))
+        if self.recent_success:
+            out["final_success_rate"] = float(np.mean(self.recent_success))
+        return out
+
+
+def _resume(resume, algo: str, spaces: dict, cls, config):
+    """(checkpoint, config) of a run to resume; ``config.episodes`` may extend it."""
+    checkpoint = ckpt.load(resume, algo=algo, spaces=spaces)
+    episodes = config.episodes
+    config = runs.config_from_dict(cls, checkpoint.config)
+    config.episodes = max(episodes, config.episodes)
+    return checkpoint, config
+
+
+def _start(agent, checkpoint, resume, random, run, config, algo, progress) -> Bookkeeper:
+    counts = dict(episodes=0, decisions=0, updates=0, wall_seconds=0.0)
+    if checkpoint is not None:
+        runs.restore_agent(agent, checkpoint, resume)
+        runs.restore_rng(checkpoint.rng, random)
+        counts.update(checkpoint.progress)
+    return Bookkeeper(run, config, algo, counts["episodes"], counts["decisions"],
+                      counts["updates"], counts["wall_seconds"], progress)
+
+
+def _threads(threads: int | None) -> int:
+    """Apply a CPU thread count (None: leave torch's default) and return MuJoCo's (0: all)."""
+    if threads is not None:
+        if threads < 1:
+            raise ValueError(f"threads must be >= 1, got {threads}")
+        torch.set_num_threads(threads)
+        return threads
+    return 0
+
+
+def train_flocking(algo: str, config: FlockingConfig, run_dir, resume=None,
+                   progress: bool = True, tensorboard: bool = True,
+                   threads: int | None = None) -> dict:
+    """Train CACER or DDPG on the flocking suite.
+
+    Args:
+        algo: ``cacer`` or ``ddpg``.
+        config: hyperparameters (ignored when resuming: the checkpoint's are used, except
+            ``episodes``, which may extend the run).
+        run_dir: the run's directory (created).
+        resume: a training checkpoint to continue from.
+        threads: CPU threads for torch and the batch (default: all cores), e.g. 1 to train
+            two runs side by side.
+
+    Returns:
+        a summary: final GAve, episodes, decisions, wall time, decisions per second.
+    """
+    nthread = _threads(threads)
+    spaces = dict(observation=[STATE_SIZE], action=[ACTION_SIZE])
+    checkpoint = None
+    if resume is not None:
+        checkpoint, config = _resume(resume, algo, spaces, FlockingConfig, config)
+    random = np.random.default_rng(config.seed)
+    torch.manual_seed(config.seed)
+    agent = flocking_agent(algo, config)
+    run = runs.Run(run_dir, algo, config, tensorboard=tensorboard)
+    book = _start(agent, checkpoint, resume, random, run, config, algo, progress)
+    scale = ActionScale()
+    env = BatchedEnv("flocking", config.task, config.num_envs,
+                     seeds=episode_seeds(config.seed, book.episodes, config.num_envs),
+                     task_kwargs=dict(followers=1), nthread=nthread)
+    buffer = ReplayBuffer(config.buffer_size, dict(
+        observation=((STATE_SIZE,), np.float32), action=((ACTION_SIZE,), np.float32),
+        reward=((), np.float32), next_observation=((STATE_SIZE,), np.float32),
+        done=((), np.float32)))
+    episode_sum = np.zeros(config.num_envs)
+    episode_len = np.zeros(config.num_envs)
+    observation = features(env.reset().observation["state"])
+
+    def save():
+        runs.save_agent(run.checkpoint_path, agent, config, spaces, book.progress(), random)
+
+    while book.episodes < config.episodes:
+        if len(buffer) < config.warmup:
+            action = random.uniform(-1.0, 1.0, (config.num_envs, ACTION_SIZE)).astype(np.float32)
+        else:
+            action = agent.act(observation, random)
+        step = env.step(scale.to_env(action))
+        book.decisions += config.num_envs
+        ended = step.last()
+        next_state = step.observation["state"].copy()
+        if ended.any():
+            next_state[ended] = step.final_observation["state"][ended]
+        buffer.add(observation=observation, action=action,
+                   reward=(config.reward_scale * step.reward).astype(np.float32),
+                   next_observation=features(next_state),
+                   done=(step.discount == 0).astype(np.float32))
+        observation = features(step.observation["state"])
+        episode_sum += step.reward
+        episode_len += 1
+        for copy in np.flatnonzero(ended):
+            book.episode(episode_sum[copy] / episode_len[copy])  # averaged reward
+            episode_sum[copy] = episode_len[copy] = 0
+        if len(buffer) >= config.warmup:
+            for _ in range(config.updates_per_step):
+                book.update(agent.update(buffer.sample(config.batch_size, random)))
+        book.after_step(save)
+    save()
+    runs.save_agent(run.policy_path, agent, config, spaces, book.progress(), policy_only=True)
+    run.close()
+    return book.summary(algo)
+
+
+def train_pathplan(algo: str, config, run_dir, resume=None, progress: bool = True,
+                   tensorboard: bool = True, threads: int | None = None) -> dict:
+    """Train D3QN on the path-planning suite (arguments as ``train_flocking``; GAve is the
+    averaged task return, and the success rate over the last 100 episodes is logged too)."""
+    from hut_mj.suite import pathplan
+    from rl.d3qn import D3QN, FEATURE_SIZE, D3QNConfig, features as path_features, potential
+
+    if algo != "d3qn":
+        raise ValueError(f"pathplan trains 'd3qn', not {algo!r}")
+    nthread = _threads(threads)
+    channels = 3 * pathplan.FRAMES
+    map_shape = (pathplan.MAP_SIZE, pathplan.MAP_SIZE, channels)
+    spaces = dict(observation=list(map_shape) + [FEATURE_SIZE], action=[len(pathplan.ROLLS)])
+    checkpoint = None
+    if resume is not None:
+        checkpoint, config = _resume(resume, algo, spaces, D3QNConfig, config)
+    random = np.random.default_rng(config.seed)
+    torch.manual_seed(config.seed)
+    agent = D3QN(config)
+    run = runs.Run(run_dir, algo, config, tensorboard=tensorboard)
+    book = _start(agent, checkpoint, resume, random, run, config, algo, progress)
+    agent.updates = book.updates
+    env = BatchedEnv("pathplan", config.task, config.num_envs,
+                     seeds=episode_seeds(config.seed, book.episodes, config.num_envs),
+                     nthread=nthread)
+    buffer = ReplayBuffer(config.buffer_size, dict(
+        maps=(map_shape, np.uint8), features=((FEATURE_SIZE,), np.float32),
+        action=((), np.int64), reward=((), np.float32),
+        next_frame=(map_shape[:2] + (3,), np.uint8),
+        next_features=((FEATURE_SIZE,), np.float32), done=((), np.float32)))
+    episode_return = np.zeros(config.num_envs)
+    first = env.reset().observation
+    maps, state = first["situation"], first["state"]
+    feats = path_features(state, maps)
+
+    def save():
+        runs.save_agent(run.checkpoint_path, agent, config, spaces, book.progress(), random)
+
+    while book.episodes < config.episodes:
+        if len(buffer) < config.warmup:
+            action = random.integers(0, agent.actions, config.num_envs)
+        else:
+            action = agent.act(maps, feats, random, agent.epsilon(book.episodes))
+        step = env.step(action)
+        book.decisions += config.num_envs
+        ended = step.last()
+        next_maps = step.observation["situation"].copy()
+        next_state = step.observation["state"].copy()
+        if ended.any():
+            next_maps[ended] = step.final_observation["situation"][ended]
+            next_state[ended] = step.final_observation["state"][ended]
+        # potential-based shaping (see rl.d3qn); phi(s') is kept at terminal states so that
+        # being shot down far away earns nothing
+        shaped = (config.reward_scale * step.reward + config.gamma * potential(next_state[:, 2],
+                  config) - potential(state[:, 2], config))
+        buffer.add(maps=maps, features=feats, action=action,
+                   reward=shaped.astype(np.float32), next_frame=next_maps[..., -3:],
+                   next_features=path_features(next_state, next_maps),
+                   done=(step.discount == 0).astype(np.float32))
+        maps, state = step.observation["situation"], step.observation["state"]
+        feats = path_features(state, maps)
+        episode_return += step.reward
+        for copy in np.flatnonzero(ended):
+            book.episode(episode_return[copy], success=bool(step.reward[copy] > 0))
+            episode_return[copy] = 0
+        if len(buffer) >= config.warmup:
+            for _ in range(config.updates_per_step):
+                book.update(agent.update(buffer.sample(config.batch_size, random)))
+        book.after_step(save)
+    save()
+    runs.save_agent(run.policy_path, agent, config, spaces, book.progress(), policy_only=True,
+                    acting="q")
+    run.close()
+    return book.summary(algo)

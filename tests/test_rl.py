@@ -1,0 +1,461 @@
+"""Deep RL (rl/): update rules on hand-made batches, learning on tiny tasks, checkpoints and
+their error cases, the training loops, the shipped policies."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from hut_mj.suite import flocking, pathplan
+from rl import checkpoint as ckpt
+from rl import runs
+from rl.cacer import CACER
+from rl.d3qn import D3QN, FEATURE_SIZE, D3QNConfig, double_q_target, features as path_features
+from rl.ddpg import DDPG
+from rl.flocking import ActionScale, FlockingConfig, LearnedFollower, features
+from rl.replay import ReplayBuffer
+
+SMALL = (64, 64)
+
+
+def _params(module):
+    return [p.detach().clone() for p in module.parameters()]
+
+
+def _same(a, b):
+    return all(torch.equal(x, y) for x, y in zip(a, b))
+
+
+def _batch(n=32, obs=3, act=1, reward=0.0, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    return dict(observation=torch.rand(n, obs, generator=g) * 2 - 1,
+                action=torch.rand(n, act, generator=g) * 2 - 1,
+                reward=torch.full((n,), float(reward)),
+                next_observation=torch.rand(n, obs, generator=g) * 2 - 1,
+                done=torch.ones(n))
+
+
+# ---------------------------------------------------------------- update rules
+
+
+def test_cacer_actor_does_not_move_when_td_error_is_not_positive():
+    torch.manual_seed(0)
+    agent = CACER(FlockingConfig(hidden=SMALL), 3, 1)
+    before = _params(agent.actor)
+    metrics = agent.update(_batch(reward=-1000.0))  # d = r - V(s) << 0 everywhere
+    assert metrics["positive_fraction"] == 0.0
+    assert _same(before, _params(agent.actor))
+
+
+def test_cacer_actor_moves_towards_taken_action_when_td_error_positive():
+    torch.manual_seed(0)
+    agent = CACER(FlockingConfig(hidden=SMALL, actor_lr=1e-3), 3, 1)
+    batch = _batch(reward=1000.0)
+    def distance():
+        with torch.no_grad():
+            return float(((agent.actor(batch["observation"]) - batch["action"]) ** 2).mean())
+    start = distance()
+    for _ in range(100):
+        metrics = agent.update(batch)
+    assert metrics["positive_fraction"] == 1.0
+    assert distance() < 0.5 * start
+
+
+def test_cacer_actor_only_learns_from_positive_transitions():
+    """Half the batch has d > 0: the actor fits those actions, not the others."""
+    torch.manual_seed(1)
+    agent = CACER(FlockingConfig(hidden=SMALL, actor_lr=1e-3, critic_lr=0.0), 3, 1)
+    batch = _batch(n=64, reward=0.0)
+    batch["reward"][:32] = 1000.0
+    batch["reward"][32:] = -1000.0
+    batch["action"][:32] = 0.8
+    batch["action"][32:] = -0.8
+    batch["observation"][32:] = batch["observation"][:32]  # same states, opposite actions
+    for _ in range(60):
+        agent.update(batch)
+    out = agent.actor(batch["observation"][:32]).detach()
+    assert float(out.mean()) > 0.5
+
+
+def test_cacer_critic_regresses_to_td_target():
+    torch.manual_seed(0)
+    agent = CACER(FlockingConfig(hidden=SMALL, critic_lr=1e-3), 3, 1)
+    batch = _batch(reward=2.0)  # done: the target is r
+    for _ in range(300):
+        metrics = agent.update(batch)
+    assert metrics["critic_loss"] < 0.02 and abs(metrics["value"] - 2.0) < 0.05
+
+
+def test_ddpg_update_ascends_q():
+    torch.manual_seed(0)
+    agent = DDPG(FlockingConfig(hidden=SMALL, actor_lr=1e-3, critic_lr=1e-3), 3, 1)
+    batch = _batch()
+    # reward = -(a - 0.5)^2: Q learns it, the actor climbs it to a = 0.5
+    batch["action"] = torch.rand(256, 1) * 2 - 1
+    batch["observation"] = torch.rand(256, 3) * 2 - 1
+    batch["next_observation"] = batch["observation"]
+    batch["reward"] = -((batch["action"][:, 0] - 0.5) ** 2)
+    batch["done"] = torch.ones(256)
+    for _ in range(400):
+        agent.update(batch)
+    assert abs(float(agent.actor(batch["observation"]).detach().mean()) - 0.5) < 0.15
+
+
+def test_double_q_target_uses_online_argmax_and_target_value():
+    online = torch.tensor([[1.0, 5.0, 2.0], [3.0, 0.0, 1.0]])
+    target = torch.tensor([[10.0, 20.0, 30.0], [40.0, 50.0, 60.0]])
+    out = double_q_target(online, target, torch.tensor([1.0, 1.0]), torch.tensor([0.0, 1.0]),
+                          0.5)
+    assert torch.allclose(out, torch.tensor([1.0 + 0.5 * 20.0, 1.0]))
+
+
+def test_d3qn_target_network_refreshes_every_target_every_updates():
+    torch.manual_seed(0)
+    agent = D3QN(D3QNConfig(target_every=3, stream_width=16))
+    batch, _ = _d3qn_batch(np.random.default_rng(0), 8, agent)
+    target0 = _params(agent.q_target)
+    agent.update(batch)
+    agent.update(batch)
+    assert _same(target0, _params(agent.q_target))
+    agent.update(batch)
+    assert _same(_params(agent.q), _params(agent.q_target))
+
+
+def test_replay_is_fifo_and_samples_what_was_stored():
+    buffer = ReplayBuffer(5, dict(x=((), np.int64)))
+    buffer.add(x=np.arange(4))
+    buffer.add(x=np.arange(4, 8))
+    assert len(buffer) == 5
+    assert sorted(buffer.data["x"].tolist()) == [3, 4, 5, 6, 7]  # 0..2 overwritten first
+    sample = buffer.sample(100, np.random.default_rng(0))["x"].numpy()
+    assert set(sample) <= {3, 4, 5, 6, 7}
+    with pytest.raises(ValueError, match="fields"):
+        buffer.add(y=np.arange(2))
+
+
+# ---------------------------------------------------------------- tiny tasks
+
+
+def _one_step_task(agent, steps, seed=0):
+    """Contextual bandit: reward -(a - 0.6 s0)^2; returns the greedy policy's error."""
+    random = np.random.default_rng(seed)
+    buffer = ReplayBuffer(4096, dict(observation=((3,), np.float32), action=((1,), np.float32),
+                                     reward=((), np.float32),
+                                     next_observation=((3,), np.float32), done=((), np.float32)))
+    test = random.uniform(-1, 1, (256, 3)).astype(np.float32)
+    error = lambda: float(np.mean(np.abs(agent.act(test)[:, 0] - 0.6 * test[:, 0])))  # noqa: E731
+    start = error()
+    for _ in range(steps):
+        s = random.uniform(-1, 1, (32, 3)).astype(np.float32)
+        a = agent.act(s, random)
+        r = -((a[:, 0] - 0.6 * s[:, 0]) ** 2)
+        buffer.add(observation=s, action=a, reward=r.astype(np.float32), next_observation=s,
+                   done=np.ones(32, np.float32))
+        agent.update(buffer.sample(64, random))
+    return start, error()
+
+
+@pytest.mark.parametrize("algo", [CACER, DDPG])
+def test_flocking_algorithms_learn_a_tiny_task(algo):
+    torch.manual_seed(0)
+    config = FlockingConfig(hidden=SMALL, actor_lr=1e-3, critic_lr=1e-3, exploration_sigma=0.3)
+    start, end = _one_step_task(algo(config, 3, 1), 400)
+    assert end < 0.1 and end < 0.3 * start, (start, end)
+
+
+def _d3qn_batch(random, n, agent):
+    maps = np.zeros((n, 84, 84, 12), np.uint8)
+    side = random.integers(0, 2, n)  # 0: blob on the left half, 1: on the right
+    for i, s in enumerate(side):
+        maps[i, 30:54, (10 if s == 0 else 50):(34 if s == 0 else 74), 0::3] = 255
+    action = random.integers(0, 3, n)
+    reward = np.where(action == 2 * side, 1.0, 0.0)  # left -> action 0, right -> action 2
+    feats = np.zeros((n, FEATURE_SIZE), np.float32)
+    return dict(maps=torch.from_numpy(maps), features=torch.from_numpy(feats),
+                action=torch.from_numpy(action), reward=torch.from_numpy(reward).float(),
+                next_frame=torch.from_numpy(maps[..., -3:].copy()),
+                next_features=torch.from_numpy(feats), done=torch.ones(n)), side
+
+
+def test_d3qn_learns_a_tiny_visual_task():
+    """The conv trunk must read which half of the map is lit to pick the rewarded roll."""
+    torch.manual_seed(0)
+    agent = D3QN(D3QNConfig(lr=1e-3, stream_width=32))
+    random = np.random.default_rng(0)
+    for _ in range(120):
+        batch, _ = _d3qn_batch(random, 32, agent)
+        agent.update(batch)
+    test, side = _d3qn_batch(np.random.default_rng(99), 64, agent)
+    greedy = agent.act(test["maps"].numpy(), test["features"].numpy())
+    assert np.mean(greedy == 2 * side) > 0.9
+
+
+# ---------------------------------------------------------------- features and scaling
+
+
+def test_action_scale_round_trips_and_covers_the_task_bounds():
+    scale = ActionScale()
+    spec = flocking.Flocking().action_spec()
+    np.testing.assert_allclose(scale.to_env(np.array([-1.0, -1.0])), spec.minimum)
+    np.testing.assert_allclose(scale.to_env(np.array([1.0, 1.0])), spec.maximum)
+    u = np.array([0.3, -0.7])
+    np.testing.assert_allclose(scale.to_normalised(scale.to_env(u)), u)
+
+
+def test_pathplan_features_probe_the_threat_ahead():
+    state = np.array([[1000.0, 0.0, 1000.0, 0.0, 25.0, 0.0, 1.0, 0.0]])  # course east
+    maps = np.zeros((1, 84, 84, 12), np.uint8)
+    maps[0, 41:44, 41:44, 10] = 255          # the UAV (green, newest frame)
+    maps[0, 38:46, 47:49, 9] = 200           # threat 6 pixels east (red, newest frame)
+    f = path_features(state, maps)[0]
+    probes = f[8:].reshape(3, 3)             # bearings -45, 0, +45; ranges 3, 6, 10 px
+    assert probes[1, 1] == pytest.approx(200 / 255)
+    assert probes[0, 1] == 0 and probes[2, 1] == 0 and probes[1, 0] == 0
+
+
+# ---------------------------------------------------------------- checkpoints
+
+
+def _save_cacer(path, **kw):
+    agent = CACER(FlockingConfig(hidden=SMALL), 9, 2)
+    runs.save_agent(path, agent, FlockingConfig(hidden=SMALL), dict(observation=[9], action=[2]),
+                    dict(episodes=1, decisions=2, updates=3), np.random.default_rng(0), **kw)
+    return agent
+
+
+def test_checkpoint_round_trip(tmp_path):
+    agent = _save_cacer(tmp_path / "c.pt")
+    loaded = ckpt.load(tmp_path / "c.pt", algo="cacer", spaces=dict(observation=[9], action=[2]))
+    other = CACER(runs.config_from_dict(FlockingConfig, loaded.config), 9, 2)
+    runs.restore_agent(other, loaded, tmp_path / "c.pt")
+    x = torch.randn(5, 9)
+    assert torch.equal(agent.actor(x), other.actor(x))
+    assert loaded.progress["updates"] == 3 and loaded.versions["torch"] == torch.__version__
+
+
+def test_policy_checkpoint_is_half_precision_and_cannot_resume(tmp_path):
+    agent = _save_cacer(tmp_path / "p.pt", policy_only=True)
+    loaded = ckpt.load(tmp_path / "p.pt")
+    assert set(loaded.modules) == {"actor"} and loaded.kind == "policy"
+    follower_actor = copy.deepcopy(agent.actor)
+    ckpt.load_module(follower_actor, loaded.modules["actor"], "actor")
+    x = torch.randn(5, 9)
+    assert torch.allclose(agent.actor(x), follower_actor(x), atol=2e-3)
+    with pytest.raises(ckpt.CheckpointError, match="resume"):
+        runs.restore_agent(CACER(FlockingConfig(hidden=SMALL), 9, 2), loaded, "p.pt")
+
+
+@pytest.mark.parametrize("damage", ["truncate", "garbage", "empty"])
+def test_corrupt_checkpoint_is_a_clear_error(tmp_path, damage):
+    path = tmp_path / "c.pt"
+    _save_cacer(path)
+    data = path.read_bytes()
+    path.write_bytes({"truncate": data[: len(data) // 2], "garbage": b"\x00not a checkpoint" * 9,
+                      "empty": b""}[damage])
+    with pytest.raises(ckpt.CheckpointError, match="not a readable checkpoint"):
+        ckpt.load(path)
+
+
+def test_mismatched_checkpoints_are_clear_errors(tmp_path):
+    path = tmp_path / "c.pt"
+    _save_cacer(path)
+    with pytest.raises(ckpt.CheckpointError, match="'cacer' checkpoint, not 'ddpg'"):
+        ckpt.load(path, algo="ddpg")
+    with pytest.raises(ckpt.CheckpointError, match="observation size"):
+        ckpt.load(path, spaces=dict(observation=[18], action=[2]))
+    loaded = ckpt.load(path)
+    with pytest.raises(ckpt.CheckpointError, match="shape"):
+        ckpt.load_module(CACER(FlockingConfig(), 9, 2).actor, loaded.modules["actor"], "actor")
+    torch.save({"weights": torch.zeros(3)}, tmp_path / "other.pt")
+    with pytest.raises(ckpt.CheckpointError, match="not a hut-mj checkpoint"):
+        ckpt.load(tmp_path / "other.pt")
+    with pytest.raises(FileNotFoundError, match="hut train"):
+        ckpt.load(tmp_path / "missing.pt")
+
+
+# ---------------------------------------------------------------- training loops
+
+
+def _tiny_flocking(seed=0, episodes=8):
+    return FlockingConfig(seed=seed, episodes=episodes, num_envs=4, warmup=200, batch_size=16,
+                          hidden=(32, 32), updates_per_step=1, log_every=4, checkpoint_every=4)
+
+
+@pytest.mark.parametrize("algo", ["cacer", "ddpg"])
+def test_train_flocking_writes_a_run_and_is_deterministic(tmp_path, algo):
+    from rl.train import train_flocking
+
+    a = train_flocking(algo, _tiny_flocking(), tmp_path / "a", progress=False)
+    b = train_flocking(algo, _tiny_flocking(), tmp_path / "b", progress=False)
+    assert a["episodes"] == 8 and a["decisions"] == 8 * 120 and a["updates"] > 0
+    for name in ("config.json", "progress.csv", "checkpoint.pt", "policy.pt"):
+        assert (tmp_path / "a" / name).is_file()
+    assert any((tmp_path / "a" / "tensorboard").iterdir())
+    config = json.loads((tmp_path / "a" / "config.json").read_text())
+    assert config["seed"] == 0 and config["algo"] == algo and "torch" in config["versions"]
+    ma, mb = (ckpt.load(tmp_path / d / "checkpoint.pt").modules["actor"] for d in "ab")
+    assert all(torch.equal(ma[k], mb[k]) for k in ma)
+    assert (tmp_path / "a" / "progress.csv").read_text().count("\n") == 3  # header + 2 rows
+
+
+def test_train_flocking_resumes_from_its_checkpoint(tmp_path):
+    from rl.train import train_flocking
+
+    train_flocking("cacer", _tiny_flocking(), tmp_path / "r", progress=False)
+    out = train_flocking("cacer", _tiny_flocking(episodes=12), tmp_path / "r",
+                         resume=tmp_path / "r" / "checkpoint.pt", progress=False)
+    assert out["episodes"] == 12 and out["decisions"] == 12 * 120
+    with pytest.raises(ckpt.CheckpointError, match="not 'ddpg'"):
+        train_flocking("ddpg", _tiny_flocking(), tmp_path / "x",
+                       resume=tmp_path / "r" / "checkpoint.pt", progress=False)
+
+
+def test_train_pathplan_runs_and_logs_success(tmp_path):
+    from rl.train import train_pathplan
+
+    config = D3QNConfig(episodes=2, num_envs=2, warmup=16, batch_size=4, stream_width=16,
+                        buffer_size=300, log_every=1, checkpoint_every=1)
+    out = train_pathplan("d3qn", config, tmp_path / "p", progress=False)
+    assert out["episodes"] >= 2 and out["updates"] > 0 and "final_success_rate" in out
+    assert "success_rate" in (tmp_path / "p" / "progress.csv").read_text()
+
+
+# ---------------------------------------------------------------- shipped policies
+
+
+def test_shipped_checkpoints_are_small_and_load():
+    from rl.policies import CHECKPOINTS, SHIPPED
+
+    sizes = {name: (CHECKPOINTS / f).stat().st_size for name, f in SHIPPED.items()}
+    assert sum(sizes.values()) < 6e6, sizes
+    for name in ("cacer", "ddpg", "d3qn"):
+        assert ckpt.load(CHECKPOINTS / SHIPPED[name], algo=name).kind == "policy"
+
+
+@pytest.mark.parametrize("name", ["cacer", "ddpg"])
+def test_learned_followers_resolve_and_act_in_bounds(name):
+    from control.followers import resolve
+
+    follower = resolve(name)
+    assert isinstance(follower, LearnedFollower)
+    spec = flocking.Flocking(followers=2).action_spec()
+    state = np.tile([150.0, 40.0, 0.5, 0.0, 25.0, 0.1, 36.0, 95.0, 0.1], 2)
+    single = follower({"state": state})
+    batched = follower({"state": np.stack([state, state])})
+    assert single.shape == (4,) and np.all(single >= spec.minimum) and np.all(single <= spec.maximum)
+    np.testing.assert_allclose(batched[1], single)
+    with pytest.raises(ValueError, match="NaN"):
+        follower({"state": np.full(9, np.nan)})
+
+
+def test_resolve_takes_a_checkpoint_path(tmp_path):
+    from control.followers import resolve
+
+    _save_cacer(tmp_path / "mine.pt", policy_only=True)
+    assert resolve(str(tmp_path / "mine.pt"))({"state": np.zeros(9)}).shape == (2,)
+
+
+def test_shipped_planner_acts_on_the_suite():
+    from hut_mj import suite
+    from rl.policies import planner
+
+    env = suite.load("pathplan", "navigate", task_kwargs={"random": 3})
+    policy = planner("d3qn")
+    step = env.reset()
+    for _ in range(3):
+        action = policy(step.observation)
+        assert action in (0, 1, 2)
+        step = env.step(action)
+
+
+# ---------------------------------------------------------------- experiments and CLI
+
+
+def test_followers_experiment_writes_plot_json_and_claims(tmp_path):
+    from rl import experiments
+
+    result = experiments.followers(episodes=2, names=("cacer", "greedy"), out_dir=tmp_path,
+                                   progress=False)
+    assert (tmp_path / "followers.png").stat().st_size > 1000
+    saved = json.loads((tmp_path / "followers.json").read_text())
+    assert set(saved["claims"]) == {f"cacer>greedy/{c}" for c in saved["conditions"]}
+    assert "learned followers beat" in experiments.format_result("followers", result)
+
+
+def test_pathplan_experiment_writes_plot_and_json(tmp_path):
+    from control import paths
+    from rl import experiments
+    from rl.policies import planner
+
+    result = experiments.pathplan(episodes=2, out_dir=tmp_path, progress=False, planners={
+        "d3qn": planner("d3qn"), "straight": paths.StraightLine()})
+    assert (tmp_path / "pathplan.png").stat().st_size > 1000
+    assert json.loads((tmp_path / "pathplan.json").read_text())["policies"] == ["d3qn",
+                                                                               "straight"]
+    assert "d3qn" in experiments.format_result("pathplan", result)
+
+
+def test_learning_curves_reuse_finished_runs(tmp_path):
+    from rl import experiments
+    from rl.train import train_flocking
+
+    config = _tiny_flocking()
+    for algo in ("cacer", "ddpg"):
+        train_flocking(algo, config, tmp_path / "runs" / f"{algo}-seed0", progress=False)
+    # a finished run of another configuration is not reused: give the experiment the same one
+    import dataclasses
+
+    original = experiments.FLOCKING_CONFIG
+    experiments.FLOCKING_CONFIG = lambda seed: dataclasses.replace(config, seed=seed)
+    try:
+        result = experiments.learning_curves(seeds=(0,), runs_dir=tmp_path / "runs",
+                                             out_dir=tmp_path / "out", progress=False)
+    finally:
+        experiments.FLOCKING_CONFIG = original
+    assert result["training"] == {}  # nothing retrained
+    assert (tmp_path / "out" / "learning_curves.png").is_file()
+    assert len(result["curves"]["cacer"]["episodes"]) == 2
+
+
+def test_cli_train_errors_and_smoke(tmp_path, capsys):
+    from hut_mj.cli import main
+
+    assert main(["train", "flocking", "--algo", "d3qn"]) == 2
+    assert "trains cacer or ddpg" in capsys.readouterr().err
+    assert main(["train", "flocking", "--resume", str(tmp_path / "none.pt"),
+                 "--run-dir", str(tmp_path / "r")]) == 2
+    assert "no checkpoint" in capsys.readouterr().err
+    assert main(["train", "flocking", "--algo", "ddpg", "--episodes", "4", "--num-envs", "4",
+                 "--run-dir", str(tmp_path / "r"), "--no-progress"]) == 0
+    assert "ddpg: 4 episodes, 480 decisions" in capsys.readouterr().out
+    assert (tmp_path / "r" / "policy.pt").is_file()
+
+
+def test_view_records_a_learned_follower(tmp_path):
+    from hut_mj.suite.watch import watch
+
+    out = watch("flocking", "heading30", policy="cacer", duration=5, live=False,
+                record=str(tmp_path / "v.html"))
+    assert out["decisions"] == 10 and (tmp_path / "v.html").is_file()
+    with pytest.raises(ValueError, match="cacer"):
+        watch("flocking", "heading30", policy="nonsense", live=False)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo", ["cacer", "ddpg"])
+def test_reproduced_follower_beats_greedy(tmp_path, algo):
+    """Retrain with the shipped configuration (about 10 min on 2 cores) and fly heading60."""
+    from control.compare import run_episodes
+    from control.followers import Greedy, resolve
+    from rl.policies import shipped_config
+    from rl.train import train_flocking
+
+    config = runs.config_from_dict(FlockingConfig, shipped_config(algo))
+    train_flocking(algo, config, tmp_path / "run", progress=False)
+    learned = run_episodes(resolve(str(tmp_path / "run" / "policy.pt")), "heading60", 10, 0)
+    greedy = run_episodes(Greedy(), "heading60", 10, 0)
+    assert learned["reward"].mean() > greedy["reward"].mean()
