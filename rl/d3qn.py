@@ -15,10 +15,28 @@ situation maps, then two fully connected layers in each of the value and advanta
 Beside the maps the streams get low-dimensional features (our addition, see ``features``).
 
 Training reward (our choice, documented): the task's reward (-2 radar, -4 SAM per decision, +10
-on arrival) times ``reward_scale`` plus potential-based shaping ``gamma phi(s') - phi(s)``,
-``phi = -distance / shaping_distance``; potential-based shaping leaves the optimal policy
-unchanged (Ng et al. 1999) and turns the sparse arrival bonus into a signal on every decision.
-Evaluation always reports the task's own reward and figures.
+on arrival) times ``reward_scale`` plus a progress term ``(d - d') / progress_distance``, d and
+d' the distance to the destination before and after the decision. Potential-based shaping
+(``gamma phi(s') - phi(s)``, phi = -d / 250 m) was tried first and is the wrong tool here: it
+keeps the *discounted* optimum, and with the arrival some 150 decisions away the discounted
++10 is worth almost nothing, so that optimum is to loiter clear of the threats (after 250
+episodes the greedy policy timed out in 67 % of held-out scenarios). The progress term pays
+for getting closer, so being shot down costs the progress still to come. Even so, after 500 episodes the greedy policy flew to the
+destination but through the kill zones (shot down in 67 % of held-out scenarios, exposure above
+the straight line's): the task's zone penalties are flat inside a zone and death is a delayed,
+random consequence. The exposure term ``-threat_weight Ts(s')`` (Ts rises from 0 at a radar's
+edge to 0.2 at a kill zone's and 1 at its no-escape radius) grades the threat on every decision,
+which is also the figure the planner is judged on; at weight 2 a radar's fringe costs ~0.02 per
+decision against 0.25 of progress, a kill zone 0.4 to 2. Evaluation always
+reports the task's own reward and figures.
+
+The weights matter as much: with the task reward at x0.25 (radar -0.5 per decision) against
+progress at 0.1 per 25 m, loitering outside the radar rings (0) beat every route to the
+destination, almost all of which cross some radar coverage (A* spends ~70 s in it), and the
+greedy policy again timed out in 92 % of held-out scenarios. At x0.05 (radar -0.1, SAM -0.2,
+arrival +0.5) against 0.25 per 25 m, a route through radar still gains, a detour around it pays
+while it stays within ~50 deg of the destination, and a SAM zone's shoot-down risk costs all
+the progress still to come.
 """
 
 from __future__ import annotations
@@ -60,7 +78,8 @@ class D3QNConfig:
         target_every: updates between target-network refreshes.
         epsilon_start, epsilon_end, epsilon_fraction: the linear epsilon schedule.
         reward_scale: factor on the task reward.
-        shaping_distance: metres of progress worth 1 in the shaping potential.
+        progress_distance: metres of progress towards the destination worth a reward of 1.
+        threat_weight: weight of the exposure term (per decision, times Ts at the aircraft).
         stream_width: hidden width of each dueling stream.
         max_grad_norm: gradient clipping.
         checkpoint_every, log_every: episodes between checkpoints / log rows.
@@ -68,9 +87,9 @@ class D3QNConfig:
 
     task: str = "navigate"
     seed: int = 0
-    episodes: int = 1000
+    episodes: int = 800
     num_envs: int = 16
-    gamma: float = 0.98
+    gamma: float = 0.99
     lr: float = 2.5e-4
     batch_size: int = 32
     buffer_size: int = 40_000
@@ -80,8 +99,9 @@ class D3QNConfig:
     epsilon_start: float = 1.0
     epsilon_end: float = 0.03
     epsilon_fraction: float = 0.4
-    reward_scale: float = 0.25
-    shaping_distance: float = 250.0
+    reward_scale: float = 0.05
+    progress_distance: float = 100.0
+    threat_weight: float = 2.0
     stream_width: int = 256
     max_grad_norm: float = 10.0
     checkpoint_every: int = 250
@@ -196,9 +216,13 @@ class D3QN:
         return dict(q=self.optimizer)
 
 
-def potential(distance: np.ndarray, config: D3QNConfig) -> np.ndarray:
-    """The shaping potential phi(s) = -distance / shaping_distance."""
-    return -np.asarray(distance) / config.shaping_distance
+def training_reward(reward: np.ndarray, distance: np.ndarray, next_distance: np.ndarray,
+                    next_threat: np.ndarray, config: D3QNConfig) -> np.ndarray:
+    """The reward D3QN learns from: the scaled task reward, the progress term and the
+    exposure term ``-threat_weight Ts(s')``."""
+    return (config.reward_scale * np.asarray(reward)
+            + (np.asarray(distance) - np.asarray(next_distance)) / config.progress_distance
+            - config.threat_weight * np.asarray(next_threat))
 
 
 def max_decisions(task_kwargs: dict | None = None) -> int:

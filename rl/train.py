@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import collections
 import time
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -227,7 +226,7 @@ def train_pathplan(algo: str, config, run_dir, resume=None, progress: bool = Tru
     """Train D3QN on the path-planning suite (arguments as ``train_flocking``; GAve is the
     averaged task return, and the success rate over the last 100 episodes is logged too)."""
     from hut_mj.suite import pathplan
-    from rl.d3qn import D3QN, FEATURE_SIZE, D3QNConfig, features as path_features, potential
+    from rl.d3qn import D3QN, FEATURE_SIZE, D3QNConfig, features as path_features, training_reward
 
     if algo != "d3qn":
         raise ValueError(f"pathplan trains 'd3qn', not {algo!r}")
@@ -273,10 +272,8 @@ def train_pathplan(algo: str, config, run_dir, resume=None, progress: bool = Tru
         if ended.any():
             next_maps[ended] = step.final_observation["situation"][ended]
             next_state[ended] = step.final_observation["state"][ended]
-        # potential-based shaping (see rl.d3qn); phi(s') is kept at terminal states so that
-        # being shot down far away earns nothing
-        shaped = (config.reward_scale * step.reward + config.gamma * potential(next_state[:, 2],
-                  config) - potential(state[:, 2], config))
+        shaped = training_reward(step.reward, state[:, 2], next_state[:, 2], next_state[:, 5],
+                                 config)
         buffer.add(maps=maps, features=feats, action=action,
                    reward=shaped.astype(np.float32), next_frame=next_maps[..., -3:],
                    next_features=path_features(next_state, next_maps),

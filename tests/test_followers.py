@@ -66,7 +66,7 @@ def test_imitation_copies_the_leader():
 
 
 def test_unknown_or_broken_followers_are_reported():
-    with pytest.raises(ValueError, match="available: greedy, imitation, mpc"):
+    with pytest.raises(ValueError, match="available: cacer, ddpg, greedy, imitation, mpc"):
         resolve("telepathy")
     with pytest.raises(ValueError, match="cannot load follower"):
         resolve("no_such_module:make")

@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 import torch
 
-from hut_mj.suite import flocking, pathplan
+from hut_mj.suite import flocking
 from rl import checkpoint as ckpt
 from rl import runs
 from rl.cacer import CACER
 from rl.d3qn import D3QN, FEATURE_SIZE, D3QNConfig, double_q_target, features as path_features
 from rl.ddpg import DDPG
-from rl.flocking import ActionScale, FlockingConfig, LearnedFollower, features
+from rl.flocking import ActionScale, FlockingConfig, LearnedFollower
 from rl.replay import ReplayBuffer
 
 SMALL = (64, 64)
@@ -290,7 +290,7 @@ def test_train_flocking_writes_a_run_and_is_deterministic(tmp_path, algo):
     from rl.train import train_flocking
 
     a = train_flocking(algo, _tiny_flocking(), tmp_path / "a", progress=False)
-    b = train_flocking(algo, _tiny_flocking(), tmp_path / "b", progress=False)
+    train_flocking(algo, _tiny_flocking(), tmp_path / "b", progress=False)
     assert a["episodes"] == 8 and a["decisions"] == 8 * 120 and a["updates"] > 0
     for name in ("config.json", "progress.csv", "checkpoint.pt", "policy.pt"):
         assert (tmp_path / "a" / name).is_file()
@@ -459,3 +459,32 @@ def test_reproduced_follower_beats_greedy(tmp_path, algo):
     learned = run_episodes(resolve(str(tmp_path / "run" / "policy.pt")), "heading60", 10, 0)
     greedy = run_episodes(Greedy(), "heading60", 10, 0)
     assert learned["reward"].mean() > greedy["reward"].mean()
+
+
+def test_d3qn_training_reward_pays_progress_and_keeps_the_task_reward():
+    from rl.d3qn import training_reward
+
+    config = D3QNConfig()
+    # 25 m closer outside any zone: progress only; 25 m further inside a SAM zone: all costs
+    r = training_reward(np.array([0.0, -4.0, 10.0]), np.array([1000.0, 1000.0, 170.0]),
+                        np.array([975.0, 1025.0, 145.0]), np.array([0.0, 0.6, 0.0]), config)
+    np.testing.assert_allclose(r, [25 / 100, -4 * 0.05 - 25 / 100 - 2.0 * 0.6,
+                                   10 * 0.05 + 25 / 100])
+    assert training_reward(np.zeros(1), np.array([3000.0]), np.array([3000.0]), np.zeros(1),
+                           config)[0] == 0
+
+
+@pytest.mark.slow
+def test_reproduced_planner_arrives_more_often_than_the_straight_line(tmp_path):
+    """Retrain D3QN with the shipped configuration (about 40 min on 2 cores)."""
+    from control import paths
+    from rl.policies import planner, shipped_config
+    from rl.train import train_pathplan
+
+    config = runs.config_from_dict(D3QNConfig, shipped_config("d3qn"))
+    train_pathplan("d3qn", config, tmp_path / "run", progress=False)
+    result = paths.compare({"d3qn": planner(tmp_path / "run" / "policy.pt"),
+                            "straight": paths.StraightLine()}, episodes=20, seed=10_000)
+    d3qn, straight = (result["results"][n]["summary"] for n in ("d3qn", "straight"))
+    assert d3qn["success_rate"] > straight["success_rate"]
+    assert d3qn["threat_exposure"]["mean"] < straight["threat_exposure"]["mean"]
