@@ -26,9 +26,10 @@ destination but through the kill zones (shot down in 67 % of held-out scenarios,
 the straight line's): the task's zone penalties are flat inside a zone and death is a delayed,
 random consequence. The exposure term ``-threat_weight Ts(s')`` (Ts rises from 0 at a radar's
 edge to 0.2 at a kill zone's and 1 at its no-escape radius) grades the threat on every decision,
-which is also the figure the planner is judged on; at weight 2 a radar's fringe costs ~0.02 per
-decision against 0.25 of progress, a kill zone 0.4 to 2. Evaluation always
-reports the task's own reward and figures.
+which is also the figure the planner is judged on; at weight 3 a radar's fringe costs ~0.03 per
+decision against 0.25 of progress, a kill zone 0.6 to 3 (the first shipped version used 2; its
+remaining shoot-downs were radar-band ones). Evaluation always reports the task's own reward
+and figures.
 
 The weights matter as much: with the task reward at x0.25 (radar -0.5 per decision) against
 progress at 0.1 per 25 m, loitering outside the radar rings (0) beat every route to the
@@ -52,10 +53,17 @@ from torch import nn
 from hut_mj.suite import pathplan
 from rl.networks import DuelingQNetwork
 
-#: low-dimensional features: the scaled state (8) and threat probes (3 bearings x 3 ranges)
-PROBE_BEARINGS = np.radians([-45.0, 0.0, 45.0])
-PROBE_PIXELS = np.array([3.0, 6.0, 10.0])
-FEATURE_SIZE = 8 + PROBE_BEARINGS.size * PROBE_PIXELS.size
+#: threat rays read off the newest map: bearings from the course, and the pixels along each
+#: (a map pixel is 60-70 m: 2 px is 130 m ahead, 19 px about 1.2 km, beyond a radar's range)
+RAY_BEARINGS = np.radians([-90.0, -60.0, -30.0, 0.0, 30.0, 60.0, 90.0])
+RAY_PIXELS = np.array([2.0, 4.0, 7.0, 10.0, 14.0, 19.0])
+#: and the line to the destination, read at these fractions of the way there
+GOAL_FRACTIONS = np.arange(1, 7) / 7.0
+#: the destination's bearing (cos, sin) and its distance on a fine scale that saturates at
+#: NEAR_DISTANCE: the final approach, where the 238 m turn radius at 15 deg of roll meets the
+#: 150 m arrival radius
+NEAR_DISTANCE = 1000.0
+FEATURE_SIZE = 8 + 3 + RAY_BEARINGS.size * RAY_PIXELS.size + GOAL_FRACTIONS.size
 ACTIONS = len(pathplan.ROLLS)
 
 
@@ -87,7 +95,7 @@ class D3QNConfig:
 
     task: str = "navigate"
     seed: int = 0
-    episodes: int = 800
+    episodes: int = 1500
     num_envs: int = 16
     gamma: float = 0.99
     lr: float = 2.5e-4
@@ -98,14 +106,22 @@ class D3QNConfig:
     target_every: int = 500
     epsilon_start: float = 1.0
     epsilon_end: float = 0.03
-    epsilon_fraction: float = 0.4
+    epsilon_fraction: float = 0.25
     reward_scale: float = 0.05
     progress_distance: float = 100.0
-    threat_weight: float = 2.0
+    threat_weight: float = 3.0
     stream_width: int = 256
     max_grad_norm: float = 10.0
     checkpoint_every: int = 250
     log_every: int = 50
+
+
+def _mark_centre(channel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(row, col) centre of the lit pixels of one map channel, batched (N, H, W)."""
+    lit = channel > 0
+    rows, cols = np.indices(lit.shape[1:])
+    count = np.maximum(lit.sum(axis=(1, 2)), 1)
+    return (lit * rows).sum(axis=(1, 2)) / count, (lit * cols).sum(axis=(1, 2)) / count
 
 
 def features(state: np.ndarray, maps: np.ndarray) -> np.ndarray:
@@ -113,33 +129,48 @@ def features(state: np.ndarray, maps: np.ndarray) -> np.ndarray:
     (N, 84, 84, 12)).
 
     The scaled state (destination forward/left and distance in km, roll, airspeed offset,
-    threat here, course cos/sin), and threat probes: the newest map's red channel read at
-    3, 6 and 10 pixels (about 0.2-0.8 km) ahead, 45 deg left and 45 deg right of the course,
-    from the aircraft's pixel (the green mark). They are read off the observation (nothing
-    privileged) and spare the network learning map geometry from scratch.
+    threat here, course cos/sin), the destination's bearing from the course (cos, sin) and
+    its distance / 250 m capped at ``NEAR_DISTANCE`` (with only km-scaled offsets, policies
+    passed 150-220 m from the destination and circled it until the time limit), and threat
+    rays: the newest map's red channel (Ts) read
+    from the aircraft's pixel (the green mark) at ``RAY_PIXELS`` along each of
+    ``RAY_BEARINGS`` from the course, and at ``GOAL_FRACTIONS`` of the way along the line to
+    the destination (the blue mark's direction, from the state). They are read off the
+    observation (nothing privileged) and spare the network learning map geometry from
+    scratch: with three short probes (0.2-0.8 km ahead, +-45 deg) the policy clipped kill
+    zones it saw too late and arrived in 70-74 % of held-out scenarios.
     """
     state = np.asarray(state, float)
     maps = np.asarray(maps)
-    n = state.shape[0]
+    n, size = state.shape[0], maps.shape[1]
     scaled = np.column_stack([state[:, 0] / 1000, state[:, 1] / 1000, state[:, 2] / 1000,
                               state[:, 3] / 0.3, (state[:, 4] - pathplan.SPEED) / 5,
                               state[:, 5], state[:, 6], state[:, 7]])
+    bearing = np.arctan2(state[:, 1], state[:, 0])
+    near = np.column_stack([np.cos(bearing), np.sin(bearing),
+                            np.minimum(state[:, 2], NEAR_DISTANCE) / 250.0])
     newest = maps[..., -3:]
-    green = newest[..., 1] > 0
-    size = maps.shape[1]
-    rows, cols = np.indices((size, size))
-    count = np.maximum(green.sum(axis=(1, 2)), 1)
-    row0 = (green * rows).sum(axis=(1, 2)) / count
-    col0 = (green * cols).sum(axis=(1, 2)) / count
+    row0, col0 = _mark_centre(newest[..., 1])       # the aircraft (green)
     course = np.arctan2(state[:, 7], state[:, 6])
-    angle = course[:, None, None] + PROBE_BEARINGS[None, :, None]          # (N, 3, 1)
-    col = np.rint(col0[:, None, None] + np.cos(angle) * PROBE_PIXELS).astype(int)
-    row = np.rint(row0[:, None, None] - np.sin(angle) * PROBE_PIXELS).astype(int)
+    # the ray fan: angle (N, bearings, 1) x pixels; the goal line: its angle and pixel length
+    # (the state's distance over the map's metres per pixel, from the blue mark's position)
+    fan_angle = np.broadcast_to(course[:, None, None] + RAY_BEARINGS[None, :, None],
+                                (n, RAY_BEARINGS.size, RAY_PIXELS.size))
+    fan_pixels = np.broadcast_to(RAY_PIXELS, fan_angle.shape)
+    goal_row, goal_col = _mark_centre(newest[..., 2])   # the destination (blue)
+    goal_pixels = np.hypot(goal_row - row0, goal_col - col0)
+    goal_angle = np.broadcast_to((course + np.arctan2(state[:, 1], state[:, 0]))[:, None],
+                                 (n, GOAL_FRACTIONS.size))
+    angle = np.concatenate([fan_angle.reshape(n, -1), goal_angle], axis=1)
+    pixels = np.concatenate([fan_pixels.reshape(n, -1),
+                             goal_pixels[:, None] * GOAL_FRACTIONS[None, :]], axis=1)
+    col = np.rint(col0[:, None] + np.cos(angle) * pixels).astype(int)
+    row = np.rint(row0[:, None] - np.sin(angle) * pixels).astype(int)
     inside = (row >= 0) & (row < size) & (col >= 0) & (col < size)
-    index = np.arange(n)[:, None, None]
+    index = np.arange(n)[:, None]
     red = newest[index, np.clip(row, 0, size - 1), np.clip(col, 0, size - 1), 0] / 255.0
-    probes = np.where(inside, red, 0.0).reshape(n, -1)
-    return np.column_stack([scaled, probes]).astype(np.float32)
+    rays = np.where(inside, red, 0.0)
+    return np.column_stack([scaled, near, rays]).astype(np.float32)
 
 
 def double_q_target(online_next: torch.Tensor, target_next: torch.Tensor, reward: torch.Tensor,

@@ -81,6 +81,25 @@ def test_cacer_actor_only_learns_from_positive_transitions():
     assert float(out.mean()) > 0.5
 
 
+def _set_value(critic, level):
+    with torch.no_grad():
+        critic.net[-1].weight.zero_()
+        critic.net[-1].bias.fill_(level)
+
+
+@pytest.mark.parametrize("online, target, moves", [(0.0, 2.0, False), (2.0, 0.0, True)])
+def test_cacer_td_error_takes_both_values_from_the_target_critic(online, target, moves):
+    """Terminal transitions with r = 1: d = r - V'(s), whatever the online critic says."""
+    torch.manual_seed(0)
+    agent = CACER(FlockingConfig(hidden=SMALL, actor_lr=1e-3), 3, 1)
+    _set_value(agent.critic, online)
+    _set_value(agent.critic_target, target)
+    before = _params(agent.actor)
+    metrics = agent.update(_batch(reward=1.0))
+    assert metrics["positive_fraction"] == (1.0 if moves else 0.0)
+    assert _same(before, _params(agent.actor)) is not moves
+
+
 def test_cacer_critic_regresses_to_td_target():
     torch.manual_seed(0)
     agent = CACER(FlockingConfig(hidden=SMALL, critic_lr=1e-3), 3, 1)
@@ -206,15 +225,26 @@ def test_action_scale_round_trips_and_covers_the_task_bounds():
     np.testing.assert_allclose(scale.to_normalised(scale.to_env(u)), u)
 
 
-def test_pathplan_features_probe_the_threat_ahead():
-    state = np.array([[1000.0, 0.0, 1000.0, 0.0, 25.0, 0.0, 1.0, 0.0]])  # course east
+def test_pathplan_features_read_threat_rays_and_the_line_to_the_destination():
+    # course east, the destination 1 km north (left); the UAV's mark centred on pixel (42, 42)
+    state = np.array([[0.0, 1000.0, 1000.0, 0.0, 25.0, 0.0, 1.0, 0.0]])
     maps = np.zeros((1, 84, 84, 12), np.uint8)
     maps[0, 41:44, 41:44, 10] = 255          # the UAV (green, newest frame)
-    maps[0, 38:46, 47:49, 9] = 200           # threat 6 pixels east (red, newest frame)
+    maps[0, 10:13, 41:44, 11] = 255          # the destination (blue), 31 px north
+    maps[0, 40:45, 48:50, 9] = 200           # a threat 6-7 px east (red, newest frame)
+    maps[0, 22:26, 40:45, 9] = 150           # a threat 16-20 px north
     f = path_features(state, maps)[0]
-    probes = f[8:].reshape(3, 3)             # bearings -45, 0, +45; ranges 3, 6, 10 px
-    assert probes[1, 1] == pytest.approx(200 / 255)
-    assert probes[0, 1] == 0 and probes[2, 1] == 0 and probes[1, 0] == 0
+    assert f.shape == (FEATURE_SIZE,)
+    np.testing.assert_allclose(f[8:11], [0.0, 1.0, 4.0], atol=1e-6)  # 90 deg left, 1000 m
+    fan = f[11:53].reshape(7, 6)             # bearings -90 .. +90 by 30; 2, 4, 7, 10, 14, 19 px
+    goal = f[53:]                            # 1/7 .. 6/7 of the way to the destination
+    assert fan[3, 2] == pytest.approx(200 / 255)         # dead ahead at 7 px
+    assert fan[3, 1] == 0 and fan[3, 3] == 0             # not at 4 or 10 px
+    assert fan[2, 2] == 0 and fan[4, 2] == 0             # nor 30 deg either side
+    assert fan[6, 5] == pytest.approx(150 / 255)         # 90 deg left (north) at 19 px
+    assert fan[0].max() == 0                             # nothing to the right (south)
+    assert goal[3] == pytest.approx(150 / 255)           # 4/7 of 31 px = 17.7 px north
+    assert goal[2] == 0 and goal[4] == 0
 
 
 # ---------------------------------------------------------------- checkpoints
@@ -468,7 +498,7 @@ def test_d3qn_training_reward_pays_progress_and_keeps_the_task_reward():
     # 25 m closer outside any zone: progress only; 25 m further inside a SAM zone: all costs
     r = training_reward(np.array([0.0, -4.0, 10.0]), np.array([1000.0, 1000.0, 170.0]),
                         np.array([975.0, 1025.0, 145.0]), np.array([0.0, 0.6, 0.0]), config)
-    np.testing.assert_allclose(r, [25 / 100, -4 * 0.05 - 25 / 100 - 2.0 * 0.6,
+    np.testing.assert_allclose(r, [25 / 100, -4 * 0.05 - 25 / 100 - 3.0 * 0.6,
                                    10 * 0.05 + 25 / 100])
     assert training_reward(np.zeros(1), np.array([3000.0]), np.array([3000.0]), np.zeros(1),
                            config)[0] == 0
