@@ -94,8 +94,9 @@ class DuelingQNetwork(nn.Module):
 
     def forward(self, maps: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
         """Q values (B, actions) from uint8 maps (B, H, W, C) and state features (B, S)."""
-        # scale in place, then view as NCHW (channels-last strides): 5x cheaper than a copy
-        x = maps.float().mul_(1.0 / 255.0).permute(0, 3, 1, 2)
+        # convert (always a copy, so a float input is never scaled in place), scale in place,
+        # then view as NCHW with channels-last strides: 5x cheaper than permuting first
+        x = maps.to(torch.float32, copy=True).mul_(1.0 / 255.0).permute(0, 3, 1, 2)
         features = torch.cat([self.trunk(x), state], dim=-1)
         advantage = self.advantage(features)
         return self.value(features) + advantage - advantage.mean(dim=-1, keepdim=True)
