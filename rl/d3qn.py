@@ -152,14 +152,14 @@ def features(state: np.ndarray, maps: np.ndarray) -> np.ndarray:
     newest = maps[..., -3:]
     row0, col0 = _mark_centre(newest[..., 1])       # the aircraft (green)
     course = np.arctan2(state[:, 7], state[:, 6])
-    # the ray fan: angle (N, bearings, 1) x pixels; the goal line: its angle and pixel length
-    # (the state's distance over the map's metres per pixel, from the blue mark's position)
+    # the ray fan: angle (N, bearings, pixels); the goal line: the destination's bearing from
+    # the state, its length in pixels from the blue mark's position
     fan_angle = np.broadcast_to(course[:, None, None] + RAY_BEARINGS[None, :, None],
                                 (n, RAY_BEARINGS.size, RAY_PIXELS.size))
     fan_pixels = np.broadcast_to(RAY_PIXELS, fan_angle.shape)
     goal_row, goal_col = _mark_centre(newest[..., 2])   # the destination (blue)
     goal_pixels = np.hypot(goal_row - row0, goal_col - col0)
-    goal_angle = np.broadcast_to((course + np.arctan2(state[:, 1], state[:, 0]))[:, None],
+    goal_angle = np.broadcast_to((course + bearing)[:, None],
                                  (n, GOAL_FRACTIONS.size))
     angle = np.concatenate([fan_angle.reshape(n, -1), goal_angle], axis=1)
     pixels = np.concatenate([fan_pixels.reshape(n, -1),
