@@ -363,7 +363,8 @@ def _check_policy(policy, name: str = "policy") -> None:
         raise ValueError(f"{name} must have reset() and __call__(observation), got {policy!r}")
 
 
-def evaluate(policy, episodes: int, seed: int, task_kwargs=None, progress: bool = False) -> dict:
+def evaluate(policy, episodes: int, seed: int, task_kwargs=None, progress: bool = False,
+             nthread: int = 0) -> dict:
     """Score ``policy`` on ``episodes`` seeded ``pathplan/navigate`` episodes.
 
     The episodes, seeded ``seed .. seed + episodes - 1``, run as the copies of one
@@ -393,6 +394,7 @@ def evaluate(policy, episodes: int, seed: int, task_kwargs=None, progress: bool 
         seed: first seed (integer >= 0).
         task_kwargs: ``PathPlan`` keyword arguments (distance, radars, sams).
         progress: show a progress bar over decisions.
+        nthread: MuJoCo batch threads (0: all cores).
 
     Returns:
         dict: ``per_episode`` (figure -> list, one per episode), ``summary`` (success_rate,
@@ -405,7 +407,8 @@ def evaluate(policy, episodes: int, seed: int, task_kwargs=None, progress: bool 
     if task_kwargs is not None and not isinstance(task_kwargs, dict):
         raise ValueError(f"task_kwargs must be a dict or None, got {task_kwargs!r}")
     t0 = time.perf_counter()
-    env = BatchedEnv("pathplan", "navigate", episodes, seed=seed, task_kwargs=task_kwargs)
+    env = BatchedEnv("pathplan", "navigate", episodes, seed=seed, task_kwargs=task_kwargs,
+                     nthread=nthread)
     dt = env.core.decision_interval
     step = env.reset()
     policy.reset()

@@ -165,6 +165,10 @@ def _train(args: argparse.Namespace) -> int:
               f"decisions/s), final GAve {summary['final_gave']:.3f}{extra}\n"
               f"run directory {summary['run']} (policy.pt, checkpoint.pt, progress.csv, "
               "tensorboard/)")
+        if "policy_episode" in summary:
+            print(f"policy.pt: the network of episode {summary['policy_episode']}, best on the "
+                  f"validation scenarios (arrived "
+                  f"{100 * summary['validation_success_rate']:.0f}%)")
     return 0
 
 

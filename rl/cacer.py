@@ -18,7 +18,10 @@ that is CACLA's only learning signal. Measured on seed 0 (episodes 256 / 512 / 7
 -0.81. Two other variants did nothing measurable: CACLA+Var (a transition counts
 ``ceil(d / std d)`` times) left the first 256 episodes bit-identical, as no positive d
 exceeded one std, and starting V at the first batch's ``mean r / (1 - gamma)`` (the random
-warm-up's value) made d positive for random actions (GAve -10.5 at 256 episodes).
+warm-up's value) made d positive for random actions (GAve -10.5 at 256 episodes). Nor does the
+target's rate help: at tau 0.002 / 0.005 / 0.02 / 0.05 / 1 (no target) seed 0 reached GAve -1.61 /
+-1.07 / -1.57 / -2.00 / -2.48 at 512 episodes; a faster V' lets half the transitions pass the
+test, mostly exploration noise the critic cannot yet tell apart.
 
 Acting: ``a ~ N(Act(s), sigma)`` clipped to [-1, 1], the normalised action range.
 """

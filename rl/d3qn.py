@@ -26,10 +26,12 @@ destination but through the kill zones (shot down in 67 % of held-out scenarios,
 the straight line's): the task's zone penalties are flat inside a zone and death is a delayed,
 random consequence. The exposure term ``-threat_weight Ts(s')`` (Ts rises from 0 at a radar's
 edge to 0.2 at a kill zone's and 1 at its no-escape radius) grades the threat on every decision,
-which is also the figure the planner is judged on; at weight 3 a radar's fringe costs ~0.03 per
-decision against 0.25 of progress, a kill zone 0.6 to 3 (the first shipped version used 2; its
-remaining shoot-downs were radar-band ones). Evaluation always reports the task's own reward
-and figures.
+which is also the figure the planner is judged on. At weight 8 a radar's fringe (Ts 0.01-0.03,
+where A* flies) costs 0.08-0.24 per decision against 0.25 of progress, deeper radar cover up to
+1.6 and a kill zone 1.6 to 8. Lighter weights (2, then 3) left shoot-downs in radar cover (at
+Ts 0.03-0.17: 16 % of held-out scenarios at weight 3); weight 12 made the policy so timid that
+20 % of validation scenarios timed out at 750 episodes. Evaluation always reports the task's
+own reward and figures.
 
 The weights matter as much: with the task reward at x0.25 (radar -0.5 per decision) against
 progress at 0.1 per 25 m, loitering outside the radar rings (0) beat every route to the
@@ -63,6 +65,8 @@ GOAL_FRACTIONS = np.arange(1, 7) / 7.0
 #: NEAR_DISTANCE: the final approach, where the 238 m turn radius at 15 deg of roll meets the
 #: 150 m arrival radius
 NEAR_DISTANCE = 1000.0
+#: first validation scenario seed (training uses 1,000,000 up, the held-out test 10,000 up)
+VALIDATION_SEED = 20_000
 FEATURE_SIZE = 8 + 3 + RAY_BEARINGS.size * RAY_PIXELS.size + GOAL_FRACTIONS.size
 ACTIONS = len(pathplan.ROLLS)
 
@@ -91,6 +95,13 @@ class D3QNConfig:
         stream_width: hidden width of each dueling stream.
         max_grad_norm: gradient clipping.
         checkpoint_every, log_every: episodes between checkpoints / log rows.
+        validation_episodes: greedy episodes on the validation scenarios (seeds from
+            ``VALIDATION_SEED``, disjoint from training and from the held-out test seeds) at
+            every checkpoint; the run's ``policy.pt`` is the checkpoint that arrived most often
+            there (fewer threat-seconds break ties). 0: ``policy.pt`` is the last network.
+            Q-learning's greedy policy swings between checkpoints (one run's training
+            arrival rate swung between 85 and 96 % from 600 episodes on), so the last network
+            is a draw from that swing, not the run's best.
     """
 
     task: str = "navigate"
@@ -109,11 +120,12 @@ class D3QNConfig:
     epsilon_fraction: float = 0.25
     reward_scale: float = 0.05
     progress_distance: float = 100.0
-    threat_weight: float = 3.0
+    threat_weight: float = 8.0
     stream_width: int = 256
     max_grad_norm: float = 10.0
     checkpoint_every: int = 250
     log_every: int = 50
+    validation_episodes: int = 50
 
 
 def _mark_centre(channel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -23,7 +23,7 @@ from hut_mj.outputs import save_figure, write_json
 
 EXPERIMENTS = ("learning-curves", "followers", "pathplan")
 FLOCKING_FOLLOWERS = ("cacer", "ddpg", "mpc", "greedy", "imitation")
-HELD_OUT_SEED = 10_000  # pathplan evaluation scenarios: never used in training (rl.train)
+HELD_OUT_SEED = 10_000  # pathplan test scenarios: never trained on (rl.train) nor validated on (rl.d3qn)
 
 
 def _pyplot():
@@ -140,9 +140,11 @@ def followers(episodes: int = 10, seed: int = 0, names=FLOCKING_FOLLOWERS,
     return result
 
 
-def pathplan(episodes: int = 50, seed: int = HELD_OUT_SEED, out_dir="out/pathplan",
+def pathplan(episodes: int = 200, seed: int = HELD_OUT_SEED, out_dir="out/pathplan",
              progress: bool = True, planners=None) -> dict:
-    """D3QN, A* and the straight line on the same held-out scenarios."""
+    """D3QN, A* and the straight line on the same held-out scenarios (200: one scenario more
+    or less moves a success rate by 0.5 %; on 50, two sets of scenarios put one policy at 86 %
+    and 98 %)."""
     from control import paths
     from rl.policies import planner
 

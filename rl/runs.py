@@ -5,7 +5,8 @@ and the checkpoints.
     RUN/progress.csv       one row per ``log_every`` episodes (rewritten atomically)
     RUN/tensorboard/       the same scalars for ``tensorboard --logdir RUN``
     RUN/checkpoint.pt      the latest training checkpoint (atomic; resume from it)
-    RUN/policy.pt          the acting network alone, float16 (what ``rl.policies`` ships)
+    RUN/policy.pt          the acting network alone, float16 (what ``rl.policies`` ships): the
+                           last one, or for D3QN the checkpoint best on validation scenarios
 """
 
 from __future__ import annotations
@@ -64,7 +65,8 @@ class Run:
         csv_path = self.directory / "progress.csv"
         if csv_path.exists():  # resuming: keep the rows already logged
             with open(csv_path, newline="") as f:
-                self.rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+                self.rows = [{k: float(v) for k, v in row.items() if v != ""}
+                             for row in csv.DictReader(f)]
         write_json(self.directory / "config.json",
                    dict(algo=algo, config=config_dict(config), seed=config.seed,
                         versions=versions()))
@@ -83,13 +85,21 @@ class Run:
         return self.directory / "policy.pt"
 
     def log(self, row: dict) -> None:
-        """Append a row (episode, decisions, ... scalars) to the CSV and TensorBoard."""
-        self.rows = [r for r in self.rows if r["episode"] < row["episode"]] + [row]
+        """Append a row (episode, decisions, ... scalars) to the CSV and TensorBoard; a row
+        at the episode of the last one adds its columns to it, and rows past ``episode`` (left
+        by the run a resume started from) are dropped."""
+        merged = {}
+        for r in self.rows:
+            if r["episode"] == row["episode"]:
+                merged.update(r)
+        self.rows = [r for r in self.rows if r["episode"] < row["episode"]] + [{**merged, **row}]
+        # every column any row has, in order of appearance (validation rows add columns)
+        columns = list(dict.fromkeys(k for r in self.rows for k in r))
         buffer = io.StringIO()
-        writer = csv.DictWriter(buffer, fieldnames=list(row))
+        writer = csv.DictWriter(buffer, fieldnames=columns)
         writer.writeheader()
         for r in self.rows:
-            writer.writerow({k: r.get(k, "") for k in row})
+            writer.writerow({k: r.get(k, "") for k in columns})
         write_atomic(self.directory / "progress.csv", buffer.getvalue())
         if self.writer is not None:
             for key, value in row.items():

@@ -70,6 +70,11 @@ class Bookkeeper:
         return dict(episodes=self.episodes, decisions=self.decisions, updates=self.updates,
                     wall_seconds=self.wall)
 
+    def log(self, values: dict) -> None:
+        """Log ``values`` in the row of the current episode count."""
+        self.run.log(dict(episode=self.episodes, decisions=self.decisions,
+                          updates=self.updates, **values))
+
     def update(self, metrics: dict[str, float]) -> None:
         self.updates += 1
         for key, value in metrics.items():
@@ -95,11 +100,9 @@ class Bookkeeper:
         self.bar.set_postfix(GAve=f"{self.gave():.3f}", **{k: f"{v:.2f}" for k, v in extra.items()})
         if self.episodes >= self.next_log:
             wall = self.wall
-            self.run.log(dict(episode=self.episodes, decisions=self.decisions,
-                              updates=self.updates, gave=self.gave(), **extra,
-                              wall_seconds=wall,
-                              decisions_per_second=self.decisions / max(wall, 1e-9),
-                              **{k: float(np.mean(v)) for k, v in self.losses.items()}))
+            self.log(dict(gave=self.gave(), **extra, wall_seconds=wall,
+                          decisions_per_second=self.decisions / max(wall, 1e-9),
+                          **{k: float(np.mean(v)) for k, v in self.losses.items()}))
             self.losses.clear()
             while self.next_log <= self.episodes:
                 self.next_log += self.config.log_every
@@ -221,10 +224,62 @@ def train_flocking(algo: str, config: FlockingConfig, run_dir, resume=None,
     return book.summary(algo)
 
 
+class PolicySelector:
+    """Keeps a pathplan run's ``policy.pt``: with ``episodes`` > 0, each candidate (a policy
+    checkpoint) is flown greedily on the validation scenarios and becomes ``policy.pt`` when
+    it arrives more often than the best so far (less threat exposure breaks ties); with 0 the
+    latest candidate does. Validation uses its own seeded episodes and draws nothing from the
+    training generators, so it does not change the training itself.
+
+    Args:
+        run: the run (its directory and log).
+        episodes: validation episodes per candidate (``D3QNConfig.validation_episodes``).
+        nthread: MuJoCo threads for the validation batch.
+        resumed: the progress of the checkpoint a resumed run started from (it holds the
+            best so far; the checkpoint's own network was scored before it was written).
+    """
+
+    def __init__(self, run: runs.Run, episodes: int, nthread: int, resumed: dict | None = None):
+        if episodes < 0:
+            raise ValueError(f"validation_episodes must be >= 0, got {episodes}")
+        self.run, self.episodes, self.nthread = run, episodes, nthread
+        self.best = (resumed or {}).get("best_validation")
+        self.scored = (resumed or {}).get("episodes")
+
+    def consider(self, candidate, book: Bookkeeper) -> None:
+        if self.episodes == 0:
+            candidate.replace(self.run.policy_path)
+            return
+        if self.scored == book.episodes:
+            candidate.unlink()  # training ended on a checkpoint, already scored
+            return
+        self.scored = book.episodes
+        from control import paths
+        from rl.d3qn import VALIDATION_SEED
+        from rl.policies import planner
+
+        summary = paths.evaluate(planner(candidate), self.episodes, VALIDATION_SEED,
+                                 nthread=self.nthread)["summary"]
+        score = dict(episode=book.episodes, success_rate=summary["success_rate"],
+                     threat_exposure=summary["threat_exposure"]["mean"])
+        book.log({f"validation_{k}": v for k, v in score.items() if k != "episode"})
+        if self.best is None or ((score["success_rate"], -score["threat_exposure"])
+                                 > (self.best["success_rate"], -self.best["threat_exposure"])):
+            self.best = score
+            candidate.replace(self.run.policy_path)
+        else:
+            candidate.unlink()
+
+
 def train_pathplan(algo: str, config, run_dir, resume=None, progress: bool = True,
                    tensorboard: bool = True, threads: int | None = None) -> dict:
     """Train D3QN on the path-planning suite (arguments as ``train_flocking``; GAve is the
-    averaged task return, and the success rate over the last 100 episodes is logged too)."""
+    averaged task return, and the success rate over the last 100 episodes is logged too).
+
+    At every checkpoint the greedy network is scored on ``config.validation_episodes``
+    validation scenarios (logged as ``validation_success_rate`` and
+    ``validation_threat_exposure``) and ``policy.pt`` is the best of them (``PolicySelector``);
+    the summary says which episode it comes from (``policy_episode``)."""
     from hut_mj.suite import pathplan
     from rl.d3qn import D3QN, FEATURE_SIZE, D3QNConfig, features as path_features, training_reward
 
@@ -256,8 +311,15 @@ def train_pathplan(algo: str, config, run_dir, resume=None, progress: bool = Tru
     maps, state = first["situation"], first["state"]
     feats = path_features(state, maps)
 
+    validator = PolicySelector(run, config.validation_episodes, nthread,
+                               checkpoint.progress if checkpoint is not None else None)
+
     def save():
-        runs.save_agent(run.checkpoint_path, agent, config, spaces, book.progress(), random)
+        policy = runs.save_agent(run.directory / "candidate.pt", agent, config, spaces,
+                                 book.progress(), policy_only=True, acting="q")
+        validator.consider(policy, book)
+        runs.save_agent(run.checkpoint_path, agent, config, spaces,
+                        dict(book.progress(), best_validation=validator.best), random)
 
     while book.episodes < config.episodes:
         if len(buffer) < config.warmup:
@@ -289,7 +351,9 @@ def train_pathplan(algo: str, config, run_dir, resume=None, progress: bool = Tru
                 book.update(agent.update(buffer.sample(config.batch_size, random)))
         book.after_step(save)
     save()
-    runs.save_agent(run.policy_path, agent, config, spaces, book.progress(), policy_only=True,
-                    acting="q")
     run.close()
-    return book.summary(algo)
+    out = book.summary(algo)
+    if validator.best is not None:
+        out["policy_episode"] = validator.best["episode"]
+        out["validation_success_rate"] = validator.best["success_rate"]
+    return out

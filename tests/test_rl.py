@@ -344,14 +344,60 @@ def test_train_flocking_resumes_from_its_checkpoint(tmp_path):
                        resume=tmp_path / "r" / "checkpoint.pt", progress=False)
 
 
-def test_train_pathplan_runs_and_logs_success(tmp_path):
+def _tiny_d3qn(validation_episodes=1):
+    return D3QNConfig(episodes=1, num_envs=2, warmup=16, batch_size=4, stream_width=16,
+                      buffer_size=300, updates_per_step=1, log_every=1, checkpoint_every=1,
+                      validation_episodes=validation_episodes)
+
+
+def test_train_pathplan_logs_success_and_validation_without_changing_training(tmp_path):
+    import csv
+
     from rl.train import train_pathplan
 
-    config = D3QNConfig(episodes=2, num_envs=2, warmup=16, batch_size=4, stream_width=16,
-                        buffer_size=300, log_every=1, checkpoint_every=1)
-    out = train_pathplan("d3qn", config, tmp_path / "p", progress=False)
-    assert out["episodes"] >= 2 and out["updates"] > 0 and "final_success_rate" in out
-    assert "success_rate" in (tmp_path / "p" / "progress.csv").read_text()
+    out = train_pathplan("d3qn", _tiny_d3qn(), tmp_path / "p", progress=False)
+    assert out["episodes"] >= 1 and out["updates"] > 0 and "final_success_rate" in out
+    with open(tmp_path / "p" / "progress.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert all(r["success_rate"] != "" for r in rows)
+    scored = [float(r["episode"]) for r in rows if r["validation_success_rate"] != ""]
+    assert scored == [out["policy_episode"]] and scored[0] >= 1
+    assert not (tmp_path / "p" / "candidate.pt").exists()
+    policy = ckpt.load(tmp_path / "p" / "policy.pt")
+    assert policy.kind == "policy" and policy.progress["episodes"] == out["policy_episode"]
+    # scoring the checkpoints draws nothing from training's generators
+    train_pathplan("d3qn", _tiny_d3qn(validation_episodes=0), tmp_path / "q", progress=False)
+    a, b = (ckpt.load(tmp_path / d / "checkpoint.pt").modules["q"] for d in "pq")
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert "validation" not in (tmp_path / "q" / "progress.csv").read_text()
+
+
+def test_policy_selector_keeps_the_checkpoint_that_arrives_most_often(tmp_path, monkeypatch):
+    from control import paths
+    from rl import policies
+    from rl.train import Bookkeeper, PolicySelector
+
+    scores = iter([(0.5, 3.0), (0.7, 4.0), (0.7, 2.0), (0.6, 0.0)])  # (arrived, exposure)
+
+    def fake_evaluate(policy, episodes, seed, nthread):
+        arrived, exposure = next(scores)
+        return dict(summary=dict(success_rate=arrived, threat_exposure=dict(mean=exposure)))
+
+    monkeypatch.setattr(policies, "planner", lambda path: path)
+    monkeypatch.setattr(paths, "evaluate", fake_evaluate)
+    run = runs.Run(tmp_path / "run", "d3qn", _tiny_d3qn(), tensorboard=False)
+    book = Bookkeeper(run, _tiny_d3qn(), "d3qn", 0, 0, 0, 0.0, progress=False)
+    selector = PolicySelector(run, 1, 1)
+    for episode in range(1, 5):
+        book.episodes = episode
+        candidate = tmp_path / "run" / "candidate.pt"
+        candidate.write_text(f"network of episode {episode}")
+        selector.consider(candidate, book)
+        assert not candidate.exists()
+    assert run.policy_path.read_text() == "network of episode 3"  # ties: less exposure
+    assert selector.best == dict(episode=3, success_rate=0.7, threat_exposure=2.0)
+    with pytest.raises(ValueError, match="validation_episodes"):
+        PolicySelector(run, -1, 1)
 
 
 # ---------------------------------------------------------------- shipped policies
@@ -494,7 +540,7 @@ def test_reproduced_follower_beats_greedy(tmp_path, algo):
 def test_d3qn_training_reward_pays_progress_and_keeps_the_task_reward():
     from rl.d3qn import training_reward
 
-    config = D3QNConfig()
+    config = D3QNConfig(threat_weight=3.0)
     # 25 m closer outside any zone: progress only; 25 m further inside a SAM zone: all costs
     r = training_reward(np.array([0.0, -4.0, 10.0]), np.array([1000.0, 1000.0, 170.0]),
                         np.array([975.0, 1025.0, 145.0]), np.array([0.0, 0.6, 0.0]), config)
