@@ -101,7 +101,9 @@ class D3QNConfig:
             there (fewer threat-seconds break ties). 0: ``policy.pt`` is the last network.
             Q-learning's greedy policy swings between checkpoints (one run's training
             arrival rate swung between 85 and 96 % from 600 episodes on), so the last network
-            is a draw from that swing, not the run's best.
+            is a draw from that swing, not the run's best. 200 because 50 cannot rank them:
+            one checkpoint arrived in 96 % of the first 50 and 89.5 % of all 200.
+            Scoring 200 takes 80-95 s per checkpoint on one core.
     """
 
     task: str = "navigate"
@@ -125,7 +127,7 @@ class D3QNConfig:
     max_grad_norm: float = 10.0
     checkpoint_every: int = 250
     log_every: int = 50
-    validation_episodes: int = 50
+    validation_episodes: int = 200
 
 
 def _mark_centre(channel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
