@@ -103,7 +103,7 @@ class D3QNConfig:
             arrival rate swung between 85 and 96 % from 600 episodes on), so the last network
             is a draw from that swing, not the run's best. 200 because 50 cannot rank them:
             one checkpoint arrived in 96 % of the first 50 and 89.5 % of all 200.
-            Scoring 200 takes 80-95 s per checkpoint on one core.
+            Scoring 200 takes 71-95 s per checkpoint on one core.
     """
 
     task: str = "navigate"
