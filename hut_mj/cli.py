@@ -166,9 +166,11 @@ def _train(args: argparse.Namespace) -> int:
               f"run directory {summary['run']} (policy.pt, checkpoint.pt, progress.csv, "
               "tensorboard/)")
         if "policy_episode" in summary:
-            print(f"policy.pt: the network of episode {summary['policy_episode']}, best on the "
-                  f"validation scenarios (arrived "
-                  f"{100 * summary['validation_success_rate']:.0f}%)")
+            averaged = summary.get("policy_averaged")
+            which = (f"the mean of the networks of episodes {', '.join(map(str, averaged))}"
+                     if averaged else f"the network of episode {summary['policy_episode']}")
+            print(f"policy.pt: {which}, best on the validation scenarios (arrived "
+                  f"{100 * summary['validation_success_rate']:.1f}%)")
     return 0
 
 

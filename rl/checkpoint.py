@@ -10,7 +10,8 @@ Layout (a dict, loadable with ``torch.load(weights_only=True)``)::
     modules  {name: state_dict}   the networks (a ``policy`` checkpoint keeps only the acting one,
                                   in float16, to ship small)
     optimizers {name: state_dict} (training checkpoints only)
-    progress {"episodes", "decisions", "updates", "wall_seconds"} (D3QN also "best_validation")
+    progress {"episodes", "decisions", "updates", "wall_seconds"} (D3QN also "averaged":
+             the checkpoint episodes in the running mean network, and "best_validation")
     rng      torch and numpy generator states (training checkpoints only)
     versions package versions of the run
 """

@@ -104,6 +104,13 @@ class D3QNConfig:
             is a draw from that swing, not the run's best. 200 because 50 cannot rank them:
             one checkpoint arrived in 96 % of the first 50 and 89.5 % of all 200.
             Scoring 200 takes 71-95 s per checkpoint on one core.
+        average_weights: also offer, from the second checkpoint taken with epsilon at its
+            floor on, the running mean of the weights of all those checkpoints' networks
+            (stochastic weight averaging, Izmailov et al. 2018) as a candidate ``policy.pt``,
+            scored like the others. The mean of the 500-1,500 episode checkpoints of the
+            shipped run arrived in 94 % of the validation scenarios where its best single
+            checkpoint did in 92.5 %: the checkpoints' greedy policies err on different
+            scenarios, and their mean network smooths out the swing between them.
     """
 
     task: str = "navigate"
@@ -128,6 +135,7 @@ class D3QNConfig:
     checkpoint_every: int = 250
     log_every: int = 50
     validation_episodes: int = 200
+    average_weights: bool = True
 
 
 def _mark_centre(channel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -215,12 +223,30 @@ class D3QN:
         self.q_target = copy.deepcopy(self.q).requires_grad_(False)
         self.optimizer = torch.optim.Adam(self.q.parameters(), lr=config.lr)
         self.updates = 0
+        # running mean of the online network at the checkpoints of ``averaged`` (episodes)
+        self.q_average = copy.deepcopy(self.q).requires_grad_(False)
+        self.averaged: list[int] = []
 
     def epsilon(self, episodes: int) -> float:
         """The exploration rate after ``episodes`` training episodes."""
         c = self.config
         progress = min(episodes / max(c.epsilon_fraction * c.episodes, 1.0), 1.0)
         return c.epsilon_start + progress * (c.epsilon_end - c.epsilon_start)
+
+    def explored(self, episodes: int) -> bool:
+        """Whether epsilon has reached its floor after ``episodes`` training episodes."""
+        return episodes >= self.config.epsilon_fraction * self.config.episodes
+
+    def average_in(self, episode: int) -> None:
+        """Add the online network (at checkpoint ``episode``) to the running mean
+        ``q_average``: after k networks it holds their arithmetic mean, weight by weight."""
+        self.averaged.append(episode)
+        with torch.no_grad():
+            for mean, new in zip(self.q_average.parameters(), self.q.parameters()):
+                if len(self.averaged) == 1:
+                    mean.copy_(new)
+                else:
+                    mean.add_((new - mean) / len(self.averaged))
 
     def act(self, maps: np.ndarray, feats: np.ndarray, random: np.random.Generator | None = None,
             epsilon: float = 0.0) -> np.ndarray:
@@ -255,7 +281,7 @@ class D3QN:
         return dict(loss=loss.item(), q=q.mean().item())
 
     def modules(self) -> dict[str, nn.Module]:
-        return dict(q=self.q, q_target=self.q_target)
+        return dict(q=self.q, q_target=self.q_target, q_average=self.q_average)
 
     def optimizers(self) -> dict[str, torch.optim.Optimizer]:
         return dict(q=self.optimizer)

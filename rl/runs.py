@@ -6,7 +6,8 @@ and the checkpoints.
     RUN/tensorboard/       the same scalars for ``tensorboard --logdir RUN``
     RUN/checkpoint.pt      the latest training checkpoint (atomic; resume from it)
     RUN/policy.pt          the acting network alone, float16 (what ``rl.policies`` ships): the
-                           last one, or for D3QN the checkpoint best on validation scenarios
+                           last one, or for D3QN the candidate best on validation scenarios
+                           (a checkpoint's network or the mean of several)
 """
 
 from __future__ import annotations
@@ -124,11 +125,13 @@ def restore_rng(state: dict, random: np.random.Generator) -> None:
 
 
 def save_agent(path, agent, config, spaces: dict, progress: dict, random=None,
-               policy_only: bool = False, acting: str = "actor") -> Path:
-    """Checkpoint ``agent`` (a training checkpoint, or only its ``acting`` network)."""
+               policy_only: bool = False, acting: str = "actor",
+               network: str | None = None) -> Path:
+    """Checkpoint ``agent`` (a training checkpoint, or only its ``acting`` network: by
+    default the module of that name, else the module ``network`` stored under that name)."""
     modules = {name: m.state_dict() for name, m in agent.modules().items()}
     if policy_only:
-        modules = {acting: modules[acting]}
+        modules = {acting: modules[network or acting]}
     return ckpt.save(path, ckpt.Checkpoint(
         algo=agent.algo, config=config_dict(config), spaces=spaces, modules=modules,
         optimizers={} if policy_only else {n: o.state_dict()

@@ -236,7 +236,7 @@ class PolicySelector:
         episodes: validation episodes per candidate (``D3QNConfig.validation_episodes``).
         nthread: MuJoCo threads for the validation batch.
         resumed: the progress of the checkpoint a resumed run started from (it holds the
-            best so far; the checkpoint's own network was scored before it was written).
+            best so far; the checkpoint's own networks were scored before it was written).
     """
 
     def __init__(self, run: runs.Run, episodes: int, nthread: int, resumed: dict | None = None):
@@ -246,29 +246,64 @@ class PolicySelector:
         self.best = (resumed or {}).get("best_validation")
         self.scored = (resumed or {}).get("episodes")
 
-    def consider(self, candidate, book: Bookkeeper) -> None:
+    def consider(self, candidates: list[tuple], book: Bookkeeper) -> None:
+        """Score the candidates of one checkpoint: (policy file, averaged) pairs, averaged
+        the checkpoint episodes whose mean network the file holds (None: the checkpoint's
+        own network). Every file is moved to ``policy.pt`` or removed."""
         if self.episodes == 0:
-            candidate.replace(self.run.policy_path)
+            candidates[-1][0].replace(self.run.policy_path)
+            for path, _ in candidates[:-1]:
+                path.unlink()
             return
-        if self.scored == book.episodes:
-            candidate.unlink()  # training ended on a checkpoint, already scored
+        if self.scored == book.episodes:  # training ended on a checkpoint, already scored
+            for path, _ in candidates:
+                path.unlink()
             return
         self.scored = book.episodes
         from control import paths
         from rl.d3qn import VALIDATION_SEED
         from rl.policies import planner
 
-        summary = paths.evaluate(planner(candidate), self.episodes, VALIDATION_SEED,
-                                 nthread=self.nthread)["summary"]
-        score = dict(episode=book.episodes, success_rate=summary["success_rate"],
-                     threat_exposure=summary["threat_exposure"]["mean"])
-        book.log({f"validation_{k}": v for k, v in score.items() if k != "episode"})
-        if self.best is None or ((score["success_rate"], -score["threat_exposure"])
-                                 > (self.best["success_rate"], -self.best["threat_exposure"])):
-            self.best = score
-            candidate.replace(self.run.policy_path)
-        else:
-            candidate.unlink()
+        for path, averaged in candidates:
+            summary = paths.evaluate(planner(path), self.episodes, VALIDATION_SEED,
+                                     nthread=self.nthread)["summary"]
+            score = dict(episode=book.episodes, success_rate=summary["success_rate"],
+                         threat_exposure=summary["threat_exposure"]["mean"])
+            prefix = "validation_average_" if averaged else "validation_"
+            book.log({prefix + k: v for k, v in score.items() if k != "episode"})
+            if averaged:
+                score["averaged"] = list(averaged)
+            if self.best is None or ((score["success_rate"], -score["threat_exposure"])
+                                     > (self.best["success_rate"],
+                                        -self.best["threat_exposure"])):
+                self.best = score
+                path.replace(self.run.policy_path)
+            else:
+                path.unlink()
+
+
+def pathplan_checkpoint(agent, run: runs.Run, config, spaces: dict, book: Bookkeeper,
+                        selector: PolicySelector, random=None) -> None:
+    """A D3QN checkpoint: average the online network in (``config.average_weights``, epsilon
+    at its floor), offer it and the running mean to the selector, then write the training
+    checkpoint (when ``random`` is given) with the best validation score so far."""
+    episode = book.episodes
+    if (config.average_weights and agent.explored(episode)
+            and episode not in agent.averaged):
+        agent.average_in(episode)
+    progress = book.progress()
+    candidates = [(runs.save_agent(run.directory / "candidate.pt", agent, config, spaces,
+                                   progress, policy_only=True, acting="q"), None)]
+    if len(agent.averaged) >= 2:
+        candidates.append((runs.save_agent(
+            run.directory / "candidate_average.pt", agent, config, spaces,
+            dict(progress, averaged=list(agent.averaged)), policy_only=True, acting="q",
+            network="q_average"), list(agent.averaged)))
+    selector.consider(candidates, book)
+    if random is not None:
+        runs.save_agent(run.checkpoint_path, agent, config, spaces,
+                        dict(progress, averaged=list(agent.averaged),
+                             best_validation=selector.best), random)
 
 
 def train_pathplan(algo: str, config, run_dir, resume=None, progress: bool = True,
@@ -276,10 +311,13 @@ def train_pathplan(algo: str, config, run_dir, resume=None, progress: bool = Tru
     """Train D3QN on the path-planning suite (arguments as ``train_flocking``; GAve is the
     averaged task return, and the success rate over the last 100 episodes is logged too).
 
-    At every checkpoint the greedy network is scored on ``config.validation_episodes``
-    validation scenarios (logged as ``validation_success_rate`` and
-    ``validation_threat_exposure``) and ``policy.pt`` is the best of them (``PolicySelector``);
-    the summary says which episode it comes from (``policy_episode``)."""
+    At every checkpoint the greedy network, and with ``config.average_weights`` the running
+    mean of the checkpoint networks since epsilon reached its floor, are scored on
+    ``config.validation_episodes`` validation scenarios (logged as
+    ``validation_success_rate`` / ``validation_threat_exposure``, and
+    ``validation_average_...``), and ``policy.pt`` is the best of them (``PolicySelector``);
+    the summary says which it is (``policy_episode``, and ``policy_averaged``: the checkpoint
+    episodes of a mean network)."""
     from hut_mj.suite import pathplan
     from rl.d3qn import D3QN, FEATURE_SIZE, D3QNConfig, features as path_features, training_reward
 
@@ -298,6 +336,8 @@ def train_pathplan(algo: str, config, run_dir, resume=None, progress: bool = Tru
     run = runs.Run(run_dir, algo, config, tensorboard=tensorboard)
     book = _start(agent, checkpoint, resume, random, run, config, algo, progress)
     agent.updates = book.updates
+    if checkpoint is not None:
+        agent.averaged = list(checkpoint.progress.get("averaged", []))
     env = BatchedEnv("pathplan", config.task, config.num_envs,
                      seeds=episode_seeds(config.seed, book.episodes, config.num_envs),
                      nthread=nthread)
@@ -315,11 +355,7 @@ def train_pathplan(algo: str, config, run_dir, resume=None, progress: bool = Tru
                                checkpoint.progress if checkpoint is not None else None)
 
     def save():
-        policy = runs.save_agent(run.directory / "candidate.pt", agent, config, spaces,
-                                 book.progress(), policy_only=True, acting="q")
-        validator.consider(policy, book)
-        runs.save_agent(run.checkpoint_path, agent, config, spaces,
-                        dict(book.progress(), best_validation=validator.best), random)
+        pathplan_checkpoint(agent, run, config, spaces, book, validator, random)
 
     while book.episodes < config.episodes:
         if len(buffer) < config.warmup:
@@ -355,5 +391,6 @@ def train_pathplan(algo: str, config, run_dir, resume=None, progress: bool = Tru
     out = book.summary(algo)
     if validator.best is not None:
         out["policy_episode"] = validator.best["episode"]
+        out["policy_averaged"] = validator.best.get("averaged")
         out["validation_success_rate"] = validator.best["success_rate"]
     return out

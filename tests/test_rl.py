@@ -377,7 +377,8 @@ def test_policy_selector_keeps_the_checkpoint_that_arrives_most_often(tmp_path, 
     from rl import policies
     from rl.train import Bookkeeper, PolicySelector
 
-    scores = iter([(0.5, 3.0), (0.7, 4.0), (0.7, 2.0), (0.6, 0.0)])  # (arrived, exposure)
+    # (arrived, exposure) of the candidates in turn: episode 3 offers a mean network too
+    scores = iter([(0.5, 3.0), (0.7, 4.0), (0.7, 2.0), (0.8, 2.5), (0.6, 0.0)])
 
     def fake_evaluate(policy, episodes, seed, nthread):
         arrived, exposure = next(scores)
@@ -390,14 +391,66 @@ def test_policy_selector_keeps_the_checkpoint_that_arrives_most_often(tmp_path, 
     selector = PolicySelector(run, 1, 1)
     for episode in range(1, 5):
         book.episodes = episode
-        candidate = tmp_path / "run" / "candidate.pt"
-        candidate.write_text(f"network of episode {episode}")
-        selector.consider(candidate, book)
-        assert not candidate.exists()
-    assert run.policy_path.read_text() == "network of episode 3"  # ties: less exposure
-    assert selector.best == dict(episode=3, success_rate=0.7, threat_exposure=2.0)
+        candidates = [(tmp_path / "run" / "candidate.pt", None)]
+        if episode == 3:
+            candidates.append((tmp_path / "run" / "candidate_average.pt", [2, 3]))
+        for path, averaged in candidates:
+            path.write_text(f"{'mean' if averaged else 'network'} of episode {episode}")
+        selector.consider(candidates, book)
+        assert not any(path.exists() for path, _ in candidates)
+    assert run.policy_path.read_text() == "mean of episode 3"
+    assert selector.best == dict(episode=3, success_rate=0.8, threat_exposure=2.5,
+                                 averaged=[2, 3])
+    rows = {r["episode"]: r for r in run.rows}
+    assert rows[3]["validation_success_rate"] == 0.7  # ties went to less exposure
+    assert rows[3]["validation_average_success_rate"] == 0.8
     with pytest.raises(ValueError, match="validation_episodes"):
         PolicySelector(run, -1, 1)
+
+
+def test_weight_average_is_the_mean_of_the_checkpoint_networks():
+    agent = D3QN(D3QNConfig(stream_width=8, episodes=100))
+    assert not agent.explored(24) and agent.explored(25)
+    snapshots = []
+    for episode in (25, 50, 75):
+        with torch.no_grad():
+            for p in agent.q.parameters():
+                p.add_(torch.randn_like(p))
+        snapshots.append({k: v.clone() for k, v in agent.q.state_dict().items()})
+        agent.average_in(episode)
+    assert agent.averaged == [25, 50, 75]
+    mean = agent.q_average.state_dict()
+    for key, value in mean.items():
+        expected = torch.stack([s[key] for s in snapshots]).mean(0)
+        torch.testing.assert_close(value, expected, rtol=1e-5, atol=1e-5)
+    assert not any(p.requires_grad for p in agent.q_average.parameters())
+
+
+def test_train_pathplan_offers_the_mean_network_and_resumes_it(tmp_path):
+    import csv
+
+    from rl.train import train_pathplan
+
+    config = _tiny_d3qn()
+    config.episodes = 3  # a checkpoint every episode, epsilon at its floor from the first
+    out = train_pathplan("d3qn", config, tmp_path / "p", progress=False)
+    training = ckpt.load(tmp_path / "p" / "checkpoint.pt")
+    averaged = training.progress["averaged"]
+    assert len(averaged) >= 2 and averaged == sorted(averaged) and "q_average" in training.modules
+    with open(tmp_path / "p" / "progress.csv", newline="") as f:
+        rows = {float(r["episode"]): r for r in csv.DictReader(f)}
+    assert rows[averaged[0]]["validation_average_success_rate"] == ""  # a mean of one
+    assert all(rows[e]["validation_average_success_rate"] != "" for e in averaged[1:])
+    assert not (tmp_path / "p" / "candidate_average.pt").exists()
+    policy = ckpt.load(tmp_path / "p" / "policy.pt")
+    assert policy.progress.get("averaged") == out["policy_averaged"]
+    # resuming keeps the running mean and the list of networks in it
+    more = train_pathplan("d3qn", D3QNConfig(episodes=averaged[-1] + 1), tmp_path / "p",
+                          resume=tmp_path / "p" / "checkpoint.pt", progress=False)
+    resumed = ckpt.load(tmp_path / "p" / "checkpoint.pt")
+    assert resumed.progress["averaged"][:len(averaged)] == averaged
+    assert len(resumed.progress["averaged"]) > len(averaged)
+    assert more["episodes"] == resumed.progress["averaged"][-1]
 
 
 # ---------------------------------------------------------------- shipped policies
