@@ -7,6 +7,7 @@ import base64
 import os
 import re
 import shutil
+import signal
 import subprocess
 
 import numpy as np
@@ -250,13 +251,26 @@ def chromium() -> str | None:
     return None
 
 
-def run_chromium(binary, tmp_path, page, *mode):
-    args = [binary, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-            "--no-first-run", "--disable-background-networking", "--disable-component-update",
-            "--disable-sync", "--enable-unsafe-swiftshader",  # software WebGL, no GPU
-            f"--user-data-dir={tmp_path / 'profile'}", "--window-size=800,600",
-            "--virtual-time-budget=4000", *mode, page.as_uri()]
-    return subprocess.run(args, capture_output=True, text=True, timeout=90)
+def run_chromium(binary, tmp_path, page, *mode, attempts=2, timeout=60):
+    """Run headless chromium on ``page``; a run that hangs is killed with its whole process
+    group (its GPU and zygote children too, which would otherwise linger) and retried once
+    with a fresh profile: on a loaded machine chromium occasionally stalls at start-up."""
+    for attempt in range(attempts):
+        args = [binary, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                "--no-first-run", "--disable-background-networking",
+                "--disable-component-update", "--disable-sync",
+                "--enable-unsafe-swiftshader",  # software WebGL, no GPU
+                f"--user-data-dir={tmp_path / f'profile{attempt}'}", "--window-size=800,600",
+                "--virtual-time-budget=4000", *mode, page.as_uri()]
+        process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                   text=True, start_new_session=True)
+        try:
+            stdout, stderr = process.communicate(timeout=timeout)
+            return subprocess.CompletedProcess(args, process.returncode, stdout, stderr)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.communicate()
+    pytest.fail(f"chromium hung {attempts} times ({timeout} s each) on {page}: {mode}")
 
 
 def test_recorded_html_renders_in_headless_chromium(team, tmp_path):
