@@ -605,7 +605,8 @@ def test_d3qn_training_reward_pays_progress_and_keeps_the_task_reward():
 
 @pytest.mark.slow
 def test_reproduced_planner_arrives_more_often_than_the_straight_line(tmp_path):
-    """Retrain D3QN with the shipped configuration (about 40 min on 2 cores)."""
+    """Retrain D3QN with the shipped configuration (about 2 hours: 111 min of training
+    measured beside another job, then 10 validation scorings of 1-3 min)."""
     from control import paths
     from rl.policies import planner, shipped_config
     from rl.train import train_pathplan
