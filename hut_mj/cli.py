@@ -288,7 +288,7 @@ def parser() -> argparse.ArgumentParser:
     exp.add_argument("name", choices=["learning-curves", "followers", "pathplan"])
     exp.add_argument("--episodes", type=int,
                      help="evaluation episodes (followers: per condition, default 10; pathplan: "
-                          "default 50) or training episodes (learning-curves)")
+                          "default 200) or training episodes (learning-curves)")
     exp.add_argument("--seed", type=int, help="first evaluation seed")
     exp.add_argument("--seeds", default="0,1,2", help="training seeds (learning-curves)")
     exp.add_argument("--runs-dir", default="runs", help="where learning-curves keeps its runs")
