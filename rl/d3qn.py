@@ -98,7 +98,8 @@ class D3QNConfig:
         validation_episodes: greedy episodes on the validation scenarios (seeds from
             ``VALIDATION_SEED``, disjoint from training and from the held-out test seeds) at
             every checkpoint; the run's ``policy.pt`` is the checkpoint that arrived most often
-            there (fewer threat-seconds break ties). 0: ``policy.pt`` is the last network.
+            there (fewer threat-seconds break ties). 0: ``policy.pt`` is the latest candidate
+            (the running mean once it holds two networks, else the last network).
             Q-learning's greedy policy swings between checkpoints (one run's training
             arrival rate swung between 85 and 96 % from 600 episodes on), so the last network
             is a draw from that swing, not the run's best. 200 because 50 cannot rank them:
