@@ -21,7 +21,9 @@ exceeded one std, and starting V at the first batch's ``mean r / (1 - gamma)`` (
 warm-up's value) made d positive for random actions (GAve -10.5 at 256 episodes). Nor does the
 target's rate help: at tau 0.002 / 0.005 / 0.02 / 0.05 / 1 (no target) seed 0 reached GAve -1.61 /
 -1.07 / -1.57 / -2.00 / -2.48 at 512 episodes; a faster V' lets half the transitions pass the
-test, mostly exploration noise the critic cannot yet tell apart.
+test, mostly exploration noise the critic cannot yet tell apart. For the same reason centring d
+on its batch mean (GAve -8.28 at 512) and 5-step returns (-4.39) learned far more slowly, while
+passing only the top 10 % or 25 % of d stayed within 0.05 of this rule (docs/rl.md).
 
 Acting: ``a ~ N(Act(s), sigma)`` clipped to [-1, 1], the normalised action range.
 """

@@ -60,6 +60,19 @@ def episodes_to_reach(episodes: np.ndarray, gave: np.ndarray, level: float) -> f
     return float(episodes[hit[0]]) if hit.size else float("inf")
 
 
+def paired_gap(cacer: dict, ddpg: dict) -> dict:
+    """CACER's GAve minus DDPG's, row by row and seed by seed: with one seed both fly the same
+    training scenarios in the same order (time-limit episodes only), so the row-to-row swings of
+    scenario difficulty, larger than the gap itself, cancel."""
+    length = min(len(cacer["episodes"]), len(ddpg["episodes"]))
+    if cacer["episodes"][:length] != ddpg["episodes"][:length]:
+        raise ValueError("CACER and DDPG runs logged different episode counts; train both with "
+                         "the same configuration")
+    diff = (np.array(cacer["per_seed"])[:, :length] - np.array(ddpg["per_seed"])[:, :length])
+    return dict(episodes=cacer["episodes"][:length], mean=diff.mean(0).tolist(),
+                std=diff.std(0).tolist(), per_seed=diff.tolist())
+
+
 def FLOCKING_CONFIG(seed: int):
     """The configuration every learning-curve run uses (the defaults, one seed each)."""
     from rl.flocking import FlockingConfig
@@ -94,23 +107,34 @@ def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs
     ddpg_final = curves["ddpg"]["final_mean"]
     reach = {algo: episodes_to_reach(np.array(c["episodes"]), np.array(c["mean"]), ddpg_final)
              for algo, c in curves.items()}
+    gap = paired_gap(curves["cacer"], curves["ddpg"])
     result = dict(seeds=list(seeds), curves=curves, training=summaries,
                   episodes_to_reach_ddpg_final=reach,
-                  cacer_reaches_ddpg_final_first=reach["cacer"] < reach["ddpg"])
+                  cacer_reaches_ddpg_final_first=reach["cacer"] < reach["ddpg"],
+                  paired_gap=gap)
     out = Path(out_dir)
     write_json(out / "learning_curves.json", result)
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, (ax, gap_ax) = plt.subplots(2, 1, figsize=(7, 6.2), sharex=True,
+                                     gridspec_kw=dict(height_ratios=(2.2, 1)))
     for algo, colour in (("cacer", "tab:blue"), ("ddpg", "tab:orange")):
         c = curves[algo]
         x, m, s = np.array(c["episodes"]), np.array(c["mean"]), np.array(c["std"])
         ax.plot(x, m, color=colour, label=f"{algo.upper()} (mean of {len(seeds)} seeds)")
         ax.fill_between(x, m - s, m + s, color=colour, alpha=0.2)
     ax.axhline(ddpg_final, color="grey", lw=0.8, ls="--", label="DDPG final GAve")
-    ax.set(xlabel="training episodes", ylabel="GAve (averaged reward, last 100 episodes)",
+    ax.set(ylabel="GAve (averaged reward, last 100 episodes)",
            title="flocking: learning curves (shaded: +-1 std over seeds)")
     ax.grid(alpha=0.3)
     ax.legend()
+    x, m, s = (np.array(gap[k]) for k in ("episodes", "mean", "std"))
+    gap_ax.plot(x, m, color="tab:green")
+    gap_ax.fill_between(x, m - s, m + s, color="tab:green", alpha=0.2)
+    gap_ax.axhline(0.0, color="grey", lw=0.8)
+    # symlog: the early gap (about -2) and the late one (about -0.05) both readable
+    gap_ax.set_yscale("symlog", linthresh=0.1)
+    gap_ax.set(xlabel="training episodes", ylabel="CACER - DDPG (paired)")
+    gap_ax.grid(alpha=0.3)
     fig.tight_layout()
     save_figure(fig, out / "learning_curves.png", dpi=110)
     plt.close(fig)
@@ -203,6 +227,10 @@ def format_result(name: str, result: dict) -> str:
     for algo, c in result["curves"].items():
         lines.append(f"{algo:6} {c['final_mean']:11.4f} {c['final_std']:7.4f} "
                      f"{result['episodes_to_reach_ddpg_final'][algo]:23.0f}")
+    gap = result["paired_gap"]
+    lines.append(f"CACER - DDPG on the same training episodes: {gap['mean'][-1]:+.4f} at "
+                 f"{gap['episodes'][-1]:.0f} episodes, above zero at "
+                 f"{sum(m > 0 for m in gap['mean'])} of {len(gap['mean'])} log rows")
     lines.append(f"(seeds {', '.join(map(str, result['seeds']))}; GAve = averaged reward over "
                  "the last 100 episodes)")
     return "\n".join(lines)

@@ -42,9 +42,10 @@ class FlockingConfig:
             optimal policy).
         actor_lr, critic_lr: Adam learning rates.
         batch_size: mini-batch drawn from the replay memory per update.
-        buffer_size: FIFO replay capacity (transitions; ~65 episodes of 64 copies: CACER's V(s)
-            is the value of the policies in the memory, so a short memory keeps its TD-error
-            test close to the current policy; with 200k CACER stalled at GAve -3).
+        buffer_size: FIFO replay capacity in transitions (at 120 decisions an episode, 50k
+            holds the last ~420 episodes). CACER's V(s) is the value of the policies in the
+            memory, so a short memory keeps its TD-error test close to the current policy;
+            with 200k CACER stalled at GAve -3.
         warmup: transitions of uniformly random actions before learning starts.
         updates_per_step: gradient updates per batched step (num_envs decisions).
         exploration_sigma: std of the Gaussian exploration noise on the normalised action

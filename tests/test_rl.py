@@ -548,6 +548,26 @@ def test_learning_curves_reuse_finished_runs(tmp_path):
     assert result["training"] == {}  # nothing retrained
     assert (tmp_path / "out" / "learning_curves.png").is_file()
     assert len(result["curves"]["cacer"]["episodes"]) == 2
+    gap = result["paired_gap"]
+    expected = (np.array(result["curves"]["cacer"]["per_seed"])
+                - np.array(result["curves"]["ddpg"]["per_seed"]))
+    np.testing.assert_allclose(gap["per_seed"], expected)
+    np.testing.assert_allclose(gap["mean"], expected.mean(0))
+    assert "CACER - DDPG on the same training episodes" in experiments.format_result(
+        "learning-curves", result)
+
+
+def test_paired_gap_subtracts_seed_by_seed_and_rejects_other_schedules():
+    from rl.experiments import paired_gap
+
+    cacer = dict(episodes=[100.0, 200.0, 300.0], per_seed=[[-3.0, -1.0, -0.5], [-2.0, -1.0, 0.0]])
+    ddpg = dict(episodes=[100.0, 200.0], per_seed=[[-1.0, -1.5], [-1.0, -0.5]])
+    gap = paired_gap(cacer, ddpg)
+    assert gap["episodes"] == [100.0, 200.0]
+    assert gap["per_seed"] == [[-2.0, 0.5], [-1.0, -0.5]]
+    assert gap["mean"] == [-1.5, 0.0] and gap["std"] == [0.5, 0.5]
+    with pytest.raises(ValueError, match="same configuration"):
+        paired_gap(cacer, dict(ddpg, episodes=[128.0, 256.0]))
 
 
 def test_cli_train_errors_and_smoke(tmp_path, capsys):
