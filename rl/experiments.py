@@ -1,7 +1,8 @@
 """``hut experiment NAME``: the paper's learning experiments, each writing PNG plots and JSON.
 
   learning-curves   Fig. 10(b) analogue: GAve (averaged reward over the last 100 episodes) of
-                    CACER and DDPG over training, several seeds, mean and spread
+                    CACER and DDPG over training, several seeds, mean and spread, and the
+                    paired gap (CACER - DDPG on the same training scenarios)
   followers         Fig. 10(c) analogue: the followers harness with CACER and DDPG beside MPC,
                     greedy and imitation in the three heading conditions
   pathplan          D3QN on held-out seeded pathplan scenarios beside A* on the same situation
