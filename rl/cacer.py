@@ -23,7 +23,10 @@ target's rate help: at tau 0.002 / 0.005 / 0.02 / 0.05 / 1 (no target) seed 0 re
 -1.07 / -1.57 / -2.00 / -2.48 at 512 episodes; a faster V' lets half the transitions pass the
 test, mostly exploration noise the critic cannot yet tell apart. For the same reason centring d
 on its batch mean (GAve -8.28 at 512) and 5-step returns (-4.39) learned far more slowly, while
-passing only the top 10 % or 25 % of d stayed within 0.05 of this rule (docs/rl.md).
+passing only the top 10 % or 25 % of d stayed within 0.05 of this rule. A second FIFO memory
+of the d > 0 transitions for the actor (Wang et al. 2019's double replay, without priorities)
+gained at 256 episodes on seed 0 and lost on seed 1; over seeds 0-2 it matched this rule from
+512 episodes on (docs/rl.md).
 
 Acting: ``a ~ N(Act(s), sigma)`` clipped to [-1, 1], the normalised action range.
 """
