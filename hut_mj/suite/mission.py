@@ -2,17 +2,65 @@
 
 | | |
 |---|---|
-| scene | the paper's team: ``MAV``, ``UAVz1``, ``UAVzd1`` (Formation1), ``UAVz2``, ``UAVzd2`` (Formation2), under the autopilot, starting at the base in two formations |
-| red team | 2 critical targets at 2 of the 4 task locations TL1..TL4 (one per enemy area A1..A4, 5-9 km from the base), each area defended by a SAM site and a radar station placed by a seeded generator |
-| action | per aircraft (roll setpoint rad, speed setpoint m/s, altitude setpoint m, fire): flat (20,); fire < 0 holds fire, fire = k in 0..11 launches one missile at unit k (targets 0-1, SAMs 2-5, radars 6-9 are not attackable); bounds per aircraft |
-| missiles | 2 per armed aircraft (MAV, UAV_ZD; UAV_Z carries none). Hit model [design]: in range (4 km) and the unit alive, P(hit) = 0.9 (1 - d / 4 km)^0.5, drawn with the task's random state; a critical target needs 2 hits, a SAM 1 |
-| observation | ``aircraft`` (5, 9): x, y, altitude, course, airspeed, roll, alive, missiles left, Ts at the aircraft; ``units`` (10, 6): x, y, kind (0 target, 1 SAM, 2 radar), alive, hits, radar range; ``counters`` (5, 2): radar-zone and SAM-zone entries; ``task_locations`` (4, 2) |
-| reward | +10 per critical target destroyed, +2 per SAM destroyed, -10 per UAV lost, -50 if the MAV is lost; each decision -0.01 per aircraft inside a SAM kill zone |
-| termination | both targets destroyed (discount 0, success), MAV lost (discount 0, failure), every aircraft lost; time limit 600 s |
-| shoot-down | each decision, each aircraft, from the combined threat of the living SAMs: P = 1 - (1 - Ts)^(dt / 30 s) |
+| scene | the paper's team: ``MAV``, ``UAVz1``, ``UAVzd1`` (Formation1), ``UAVz2``, ``UAVzd2`` (Formation2), under the autopilot, starting at the base (the origin) in two formations |
+| red team | 2 critical targets at 2 of the 4 task locations TL1..TL4 (one per enemy area A1..A4, 5-9 km from the base), each area defended by a SAM site and a radar station placed by a seeded generator; ``POPUP_SLOTS`` = 2 more SAM rows, inactive until a ``PopUpSAM`` event fills them |
+| action | per aircraft (roll setpoint rad, speed setpoint m/s, altitude setpoint m, fire): flat (20,); fire is rounded to the nearest integer k: k < 0 holds fire, k in 0..11 launches one missile at unit row k (targets 0-1, SAMs 2-5, pop-up SAMs 10-11; a radar 6-9, a dead unit or an inactive pop-up slot wastes it); bounds per aircraft (roll +-45 deg, speed the airframe's band, altitude 100-3000 m, fire -1..11); the speed setpoint is then clipped to the aircraft's maximum speed now (``status`` column 1, lower after a ``Damage``) |
+| missiles | 2 per armed aircraft (MAV, UAV_ZD; UAV_Z carries none); one per aircraft per decision, spent hit or miss; a lost aircraft cannot fire. Hit model [design]: in range (4 km) and the unit alive, P(hit) = 0.9 (1 - d / 4 km)^0.5 at the distance d at the end of the decision, drawn with the task's random state (a hit when the draw is below P); a critical target needs 2 hits, a SAM 1 |
+| observation | ``aircraft`` (5, 9): x, y, altitude, course, airspeed, roll, alive, missiles left, Ts at the aircraft; ``units`` (12, 7): x, y, kind (0 target, 1 SAM, 2 radar; rows 0-1 targets, 2-5 SAMs, 6-9 radars, 10-11 pop-up SAM slots of kind 1), alive, hits, radar range, active (1 when the unit exists; an inactive pop-up slot has active 0, alive 0, hits 0, radar range 0, x = y = 0); ``counters`` (5, 2): radar-zone and SAM-zone entries; ``task_locations`` (4, 2); ``status`` (5, 3): comm link up (1/0), maximum speed now (m/s), damaged (1/0) |
+| reward | +10 per critical target destroyed, +2 per SAM destroyed (pop-ups included), -10 per UAV lost, -50 if the MAV is lost (shot down or by a ``Loss`` event); each decision -0.01 per living aircraft inside a SAM kill zone |
+| termination | both targets destroyed (discount 0, success), MAV lost (discount 0, failure), every aircraft lost (discount 0); time limit 600 s |
+| shoot-down | each decision, each living aircraft, from the combined threat Ts of the living active SAMs: P = 1 - (1 - Ts)^(dt / 30 s) |
+| events | ``events=[...]`` (task kwarg): ``PopUpSAM``, ``CommFailure``, ``Damage``, ``Loss`` (``hut_mj.suite.events``), the same in every copy; decision k ends at t_k = k s and an event at time T takes effect in the first decision with t_k >= T (see below) |
+| random events | ``random_events=True`` (task kwarg): each copy draws its own schedule at the start of each episode, after the scenario's draws (see below); ``Mission.event_schedule(copy)`` returns it |
 | decision interval | 1 s |
 
-A lost aircraft keeps flying its last setpoints (its wreck is not modelled) but takes no part.
+A lost aircraft keeps flying the setpoints it is given (its wreck is not modelled) but takes no
+part: it cannot fire, count zone entries, pay zone costs or be shot down again.
+
+Events. Decision k (k = 1, 2, ...) of an episode ends at mission time t_k = k x 1 s (counted
+in decisions, so exactly). An event at time T (in [0, 600) s) is applied in decision k =
+max(1, ceil(T / 1 s)), the first whose end time is >= T, at the start of its end-of-decision
+update: before that decision's missiles, zone entries, zone costs and shoot-downs are resolved,
+and the observation it returns shows it. Events of one decision apply in time order (ties in
+the order given). What each does:
+
+- ``PopUpSAM(time, x, y, radar_range)``: fills the next free pop-up row (10, then 11, in the
+  order pop-ups apply): active, alive, at (x, y), kill radius ``threats.SAM_KILL_FRACTION`` and
+  no-escape radius ``threats.SAM_NO_ESCAPE_FRACTION`` of its radar range. From then on it is a
+  SAM like the others (threat, zones, shoot-downs, a target for missiles, +2 when destroyed).
+  More than ``POPUP_SLOTS`` pop-ups (counting the one ``random_events`` may draw) is an error
+  at construction.
+- ``CommFailure(time, aircraft, duration)``: ``status`` column 0 is 0 in the observations at
+  times t_k in [T, T + duration) (overlapping failures join), 1 otherwise. Flight and weapons
+  do not change: what a lost link means for orders is for the runtime above the suite.
+- ``Damage(time, aircraft, speed_factor, weapons_lost)``: the maximum speed becomes
+  max(speed_min, speed_factor x speed_max) of the airframe's envelope (the lowest so far:
+  damage does not heal), reported in ``status`` column 1; from the next decision's action on,
+  speed setpoints above it are clipped to it. ``weapons_lost`` missiles are removed (not below
+  0). ``status`` column 2 becomes 1.
+- ``Loss(time, aircraft)``: the aircraft is lost as if shot down (-10 for a UAV, -50 and the
+  end of the episode with discount 0 for the MAV). A loss of an aircraft already lost does
+  nothing.
+
+Random events ([design], ``random_events=True``). After the scenario's draws, each copy's
+random state draws, every episode, the same 14 numbers in this order (so the count of draws
+does not depend on their values):
+
+1. pop-up SAM: u, area, distance, radar range, time. With probability 0.5 (u < 0.5), a SAM
+   pops up at ``distance`` ~ U(1, 3) km from task location ``area`` (uniform over the 4)
+   towards the base (the origin), with radar range ~ U(``threats.SAM_RANGE``) = U(600, 900)
+   m, at time ~ U(60, 240) s.
+2. comm failure: u, aircraft, time, duration. With probability 0.5, the link of a UAV (one of
+   the four uniformly; never the MAV) fails at time ~ U(30, 240) s for ~ U(20, 60) s.
+3. damage: u, aircraft, time, mode, speed factor. With probability 0.5, a UAV (uniformly) is
+   damaged at time ~ U(30, 240) s: with probability 0.5 (mode < 0.5) its speed factor is ~
+   U(0.6, 0.8) and it loses no weapon, otherwise its speed is kept and it loses one missile
+   (nothing to lose for a UAV_Z, which is still marked damaged).
+
+The drawn events join the fixed ``events`` (same timing rules). With ``random_events=False``
+nothing is drawn, so each seed's scenario and random stream are those of the suite without
+events.
+
 Task: ``hut``. This is the world the planner and the arbiter drive.
 """
 
@@ -20,6 +68,7 @@ from __future__ import annotations
 
 import collections
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from dm_control.utils import containers
@@ -28,7 +77,8 @@ from dm_env import specs
 import hut_mj
 from hut_mj import situation
 from hut_mj.suite import threats
-from hut_mj.suite.core import DecisionResult, TaskCore, make_environment
+from hut_mj.suite.core import DecisionResult, TaskCore, World, make_environment
+from hut_mj.suite.events import EVENT_TYPES, CommFailure, Damage, Event, Loss, PopUpSAM
 
 SUITE = containers.TaggedTasks()
 
@@ -42,36 +92,165 @@ TARGET, SAM, RADAR = 0, 1, 2
 BASE_ALTITUDE = (600.0, 560.0, 580.0, 520.0, 540.0)  # MAV, UAVz1, UAVzd1, UAVz2, UAVzd2
 TEAM_SPEED = 36.0  # inside every airframe's band
 
+#: extra SAM rows of ``units``, inactive until a ``PopUpSAM`` event fills them
+POPUP_SLOTS = 2
+#: rows of ``units``: 2 targets, a SAM and a radar per area, the pop-up slots
+UNITS = 2 + 2 * AREAS + POPUP_SLOTS
+#: the pop-up slots' rows (10, 11)
+POPUP_ROWS = tuple(range(2 + 2 * AREAS, UNITS))
+#: columns of the ``units`` observation
+UNIT_COLUMNS = ("x", "y", "kind", "alive", "hits", "radar_range", "active")
+#: columns of the ``status`` observation
+STATUS_COLUMNS = ("link", "max_speed", "damaged")
+
+# random events [design] (see the module docstring)
+RANDOM_EVENT_PROBABILITY = 0.5
+POPUP_DISTANCE = (1000.0, 3000.0)   # m from a task location towards the base
+POPUP_TIME = (60.0, 240.0)
+COMM_TIME = (30.0, 240.0)
+COMM_DURATION = (20.0, 60.0)
+DAMAGE_TIME = (30.0, 240.0)
+DAMAGE_SPEED_FACTOR = (0.6, 0.8)
+
+
+def unit_rows(units_obs, alive_only: bool = True, sams_only: bool = False) -> np.ndarray:
+    """The row indices of a mission ``units`` observation that ``units_from_observation``
+    keeps, in row order (so its i-th unit is row ``unit_rows(...)[i]``).
+
+    Raises:
+        ValueError: an array that is not (rows, 7) or has non-finite entries.
+    """
+    array = np.asarray(units_obs, dtype=float)
+    if array.ndim != 2 or array.shape[1] != len(UNIT_COLUMNS):
+        raise ValueError(f"units_obs must be one copy's mission 'units' observation, shape "
+                         f"(rows, {len(UNIT_COLUMNS)}) with columns {', '.join(UNIT_COLUMNS)}; "
+                         f"got shape {array.shape} (index a batched observation by copy first)")
+    if not np.isfinite(array).all():
+        raise ValueError("units_obs has non-finite entries; pass the observation as the suite "
+                         "returned it")
+    kind, alive, radar, active = array[:, 2], array[:, 3], array[:, 5], array[:, 6]
+    mask = (active > 0) & (radar > 0)
+    if alive_only:
+        mask &= alive > 0
+    if sams_only:
+        mask &= kind == SAM
+    return np.flatnonzero(mask)
+
+
+def units_from_observation(units_obs, alive_only: bool = True,
+                           sams_only: bool = False) -> situation.Units:
+    """The threat units of a mission ``units`` observation, for ``hut_mj.situation``.
+
+    Rebuilds what the task core uses for threats: the rows that exist (active) and have a
+    radar (targets have none), with kill radius ``threats.SAM_KILL_FRACTION`` and no-escape
+    radius ``threats.SAM_NO_ESCAPE_FRACTION`` of the radar range for SAM rows (kind 1) and 0
+    for radar stations. With the defaults ``situation.combined_threat`` of the result equals
+    the Ts the suite computes (``Mission.units``), and with ``sams_only=True`` the threat that
+    drives shoot-downs.
+
+    Args:
+        units_obs: one copy's ``units`` observation, shape (rows, 7) with the columns
+            ``UNIT_COLUMNS`` (index a batched observation by copy first).
+        alive_only: keep only living units (False: destroyed ones too, e.g. to map where
+            they were).
+        sams_only: keep only SAM sites (drop the radar stations).
+
+    Returns:
+        The units, in row order (rows ``unit_rows(...)``).
+
+    Raises:
+        ValueError: an array that is not (rows, 7) or has non-finite entries.
+    """
+    rows = unit_rows(units_obs, alive_only, sams_only)
+    array = np.asarray(units_obs, dtype=float)[rows]
+    radar = array[:, 5]
+    sam = array[:, 2] == SAM
+    return situation.Units(array[:, :2], radar,
+                           np.where(sam, threats.SAM_KILL_FRACTION * radar, 0.0),
+                           np.where(sam, threats.SAM_NO_ESCAPE_FRACTION * radar, 0.0))
+
 
 class Mission(TaskCore):
-    """The team mission (see the module docstring)."""
+    """The team mission (see the module docstring).
+
+    Args:
+        events: events applied in every copy at their mission time: a list or tuple of
+            ``PopUpSAM``, ``CommFailure``, ``Damage`` and ``Loss`` objects
+            (``hut_mj.suite.events``; ``load_events`` reads them from a file).
+        random_events: also draw each copy's own schedule at the start of every episode
+            (the distribution is in the module docstring).
+
+    Raises:
+        TypeError: ``events`` that is not a list or tuple of event objects, or a
+            ``random_events`` that is not a bool.
+        ValueError: an event time not inside [0, ``time_limit``), or more pop-up SAMs than
+            ``POPUP_SLOTS`` (counting the one ``random_events`` may draw).
+
+    Attributes:
+        events: the fixed events, sorted by time (ties in the order given).
+        random_events: whether each copy draws its own events too.
+    """
 
     aircraft = hut_mj.TEAM
     decision_interval = 1.0
     time_limit = 600.0
 
-    def __init__(self):
+    def __init__(self, events: Sequence[Event] = (), random_events: bool = False):
         self.names = [n for n, _ in self.aircraft]
+        self.events = self._check_events(events, random_events)
+        self.random_events = bool(random_events)
         envelopes = {a: hut_mj.find_aircraft(hut_mj.load_airframe(a)).envelope
                      for _, a in self.aircraft}
         self.envelopes = [envelopes[a] for _, a in self.aircraft]
         self.missiles0 = np.array([e.missiles for e in self.envelopes])
+        self.speed_max0 = np.array([e.speed_max for e in self.envelopes], float)
         self._n = 0
+
+    def _check_events(self, events, random_events) -> tuple[Event, ...]:
+        """``events`` checked against the mission (types, times, pop-up slots), sorted by time."""
+        kinds = ", ".join(cls.__name__ for cls in EVENT_TYPES)
+        if not isinstance(random_events, (bool, np.bool_)):
+            raise TypeError(f"random_events must be True or False, got "
+                            f"{type(random_events).__name__} {random_events!r}")
+        if isinstance(events, EVENT_TYPES):
+            raise TypeError(f"events must be a list of events, got a single {events!r}; wrap "
+                            f"it in a list: events=[...]")
+        if not isinstance(events, (list, tuple)):
+            raise TypeError(f"events must be a list or tuple of {kinds} objects "
+                            f"(hut_mj.suite.events), got {type(events).__name__}; read a "
+                            f"file with hut_mj.suite.events.load_events(path)")
+        for index, event in enumerate(events):
+            if not isinstance(event, EVENT_TYPES):
+                raise TypeError(f"events[{index}] is a {type(event).__name__}, not an event; "
+                                f"use {kinds} from hut_mj.suite.events")
+            if not event.time < self.time_limit:
+                raise ValueError(f"events[{index}] ({type(event).__name__}) at time "
+                                 f"{event.time:g} s is not inside the episode [0, "
+                                 f"{self.time_limit:g}) s; give a time below the time limit")
+        popups = sum(isinstance(e, PopUpSAM) for e in events)
+        if popups + int(bool(random_events)) > POPUP_SLOTS:
+            drawn = " and random_events may draw one more" if random_events else ""
+            raise ValueError(f"events has {popups} PopUpSAM events{drawn}, but the mission has "
+                             f"POPUP_SLOTS = {POPUP_SLOTS} pop-up unit rows; give at most "
+                             f"{POPUP_SLOTS - int(bool(random_events))} pop-ups"
+                             + (" or turn random_events off" if random_events else ""))
+        return tuple(sorted(events, key=lambda e: e.time))
 
     def action_spec(self):
         lo, hi = [], []
         for envelope in self.envelopes:
             lo += [-math.radians(45), envelope.speed_min, 100.0, -1.0]
-            hi += [math.radians(45), envelope.speed_max, 3000.0, 2 * AREAS + 1]
+            hi += [math.radians(45), envelope.speed_max, 3000.0, UNITS - 1]
         return specs.BoundedArray((4 * len(self.names),), float, lo, hi, name="team")
 
     def observation_spec(self):
         n = len(self.names)
         return collections.OrderedDict(
             aircraft=specs.Array((n, 9), float, "aircraft"),
-            units=specs.Array((2 + 2 * AREAS, 6), float, "units"),
+            units=specs.Array((UNITS, len(UNIT_COLUMNS)), float, "units"),
             counters=specs.Array((n, 2), float, "counters"),
-            task_locations=specs.Array((AREAS, 2), float, "task_locations"))
+            task_locations=specs.Array((AREAS, 2), float, "task_locations"),
+            status=specs.Array((n, len(STATUS_COLUMNS)), float, "status"))
 
     # ------------------------------------------------------------------ episode
 
@@ -80,9 +259,11 @@ class Mission(TaskCore):
             return
         self._n = n
         k = len(self.names)
-        u = 2 + 2 * AREAS
+        u = UNITS
         self.unit_xy = np.zeros((n, u, 2))
-        self.unit_kind = np.tile(np.array([TARGET] * 2 + [SAM] * AREAS + [RADAR] * AREAS), (n, 1))
+        self.unit_kind = np.tile(np.array([TARGET] * 2 + [SAM] * AREAS + [RADAR] * AREAS
+                                          + [SAM] * POPUP_SLOTS), (n, 1))
+        self.unit_active = np.ones((n, u), bool)
         self.unit_alive = np.ones((n, u), bool)
         self.unit_hits = np.zeros((n, u))
         self.radar_range = np.zeros((n, u))
@@ -93,9 +274,17 @@ class Mission(TaskCore):
         self.missiles = np.tile(self.missiles0, (n, 1))
         self.counters = np.zeros((n, k, 2))
         self.inside = np.zeros((n, k, 2), bool)
+        self.speed_cap = np.tile(self.speed_max0, (n, 1))
+        self.damaged = np.zeros((n, k), bool)
+        self.link = np.ones((n, k), bool)
+        self._decisions = np.zeros(n, int)
+        self._schedule: list[tuple[Event, ...]] = [self.events] * n
+        self._slots: list[dict[int, int]] = [{} for _ in range(n)]
+        self._applied = np.zeros(n, int)
 
     def initialize(self, world, copies, randoms):
         self._allocate(world.n)
+        fixed = np.arange(UNITS) < POPUP_ROWS[0]
         for copy, random in zip(copies, randoms):
             heading = random.uniform(-math.pi, math.pi)  # direction of the enemy zone
             locations = []
@@ -123,16 +312,29 @@ class Mission(TaskCore):
                 rr.append(random.uniform(*threats.RADAR_RANGE))
                 rm.append(0.0)
                 rk.append(0.0)
-            self.unit_xy[copy] = np.array(xy + sam_xy + radar_xy)
-            self.radar_range[copy], self.kill_radius[copy] = rr, rm
-            self.no_escape[copy] = rk
+            empty = [0.0] * POPUP_SLOTS  # the pop-up slots, inactive
+            self.unit_xy[copy] = np.array(xy + sam_xy + radar_xy + [np.zeros(2)] * POPUP_SLOTS)
+            self.radar_range[copy], self.kill_radius[copy] = rr + empty, rm + empty
+            self.no_escape[copy] = rk + empty
             self.locations[copy] = locations
-            self.unit_alive[copy] = True
+            self.unit_active[copy] = fixed
+            self.unit_alive[copy] = fixed
             self.unit_hits[copy] = 0
             self.alive[copy] = True
             self.missiles[copy] = self.missiles0
             self.counters[copy] = 0
             self.inside[copy] = False
+            self.speed_cap[copy] = self.speed_max0
+            self.damaged[copy] = False
+            self.link[copy] = True
+            # events: the fixed ones, then (after every scenario draw) this copy's own
+            drawn = self._draw_events(random, locations) if self.random_events else ()
+            schedule = tuple(sorted(self.events + drawn, key=lambda e: e.time))
+            popups = [i for i, e in enumerate(schedule) if isinstance(e, PopUpSAM)]
+            self._schedule[copy] = schedule
+            self._slots[copy] = dict(zip(popups, POPUP_ROWS))
+            self._applied[copy] = 0
+            self._decisions[copy] = 0
             # two formations either side of the MAV, flying towards the enemy zone
             c, s = math.cos(heading), math.sin(heading)
             for i, (name, _) in enumerate(self.aircraft):
@@ -144,9 +346,60 @@ class Mission(TaskCore):
         world.command(roll, TEAM_SPEED, np.array(BASE_ALTITUDE))
         self._fire = np.full((world.n, len(self.names)), -1)
 
+    def _draw_events(self, random, locations: np.ndarray) -> tuple[Event, ...]:
+        """One copy's random events (the distribution of the module docstring): always the
+        same 14 draws, in order, whatever they turn out to be."""
+        uavs = self.names[1:]
+        events: list[Event] = []
+        u, area = random.uniform(), random.randint(AREAS)
+        distance, radar = random.uniform(*POPUP_DISTANCE), random.uniform(*threats.SAM_RANGE)
+        time = random.uniform(*POPUP_TIME)
+        if u < RANDOM_EVENT_PROBABILITY:
+            location = locations[area]
+            x, y = location - distance * location / np.linalg.norm(location)  # towards base
+            events.append(PopUpSAM(time, float(x), float(y), radar))
+        u, j = random.uniform(), random.randint(len(uavs))
+        time, duration = random.uniform(*COMM_TIME), random.uniform(*COMM_DURATION)
+        if u < RANDOM_EVENT_PROBABILITY:
+            events.append(CommFailure(time, uavs[j], duration))
+        u, j, time = random.uniform(), random.randint(len(uavs)), random.uniform(*DAMAGE_TIME)
+        mode, factor = random.uniform(), random.uniform(*DAMAGE_SPEED_FACTOR)
+        if u < RANDOM_EVENT_PROBABILITY:
+            events.append(Damage(time, uavs[j], factor, 0) if mode < 0.5
+                          else Damage(time, uavs[j], 1.0, 1))
+        return tuple(events)
+
+    def event_schedule(self, copy: int) -> tuple[Event, ...]:
+        """The events of ``copy``'s current episode, in the order they apply (by time).
+
+        Args:
+            copy: the copy (0 for the dm_control environment).
+
+        Returns:
+            The fixed ``events`` and, with ``random_events``, the ones this copy drew at the
+            start of its episode (``hut_mj.suite.events.events_to_dicts`` writes them out).
+
+        Raises:
+            ValueError: no episode has started yet, or ``copy`` is not one of the copies.
+        """
+        if self._n == 0:
+            raise ValueError("no episode has started yet; reset the environment first")
+        if not 0 <= copy < self._n:
+            raise ValueError(f"copy {copy} is not one of the {self._n} copies (0..{self._n - 1})")
+        return self._schedule[copy]
+
     def units(self, copy: int, alive_sams_only: bool = False) -> situation.Units:
+        """The living threat units of ``copy`` (radars and SAMs that exist; not targets).
+
+        Args:
+            copy: the copy.
+            alive_sams_only: only the SAM sites (what shoots aircraft down).
+
+        Returns:
+            The units, in row order.
+        """
         mask = self.kill_radius[copy] > 0 if alive_sams_only else self.radar_range[copy] > 0
-        mask = mask & self.unit_alive[copy]
+        mask = mask & self.unit_alive[copy] & self.unit_active[copy]
         return situation.Units(self.unit_xy[copy][mask], self.radar_range[copy][mask],
                                self.kill_radius[copy][mask], self.no_escape[copy][mask])
 
@@ -154,8 +407,44 @@ class Mission(TaskCore):
 
     def apply_action(self, world, action):
         a = action.reshape(world.n, len(self.names), 4)
-        world.command(a[..., 0], a[..., 1], a[..., 2])
+        world.command(a[..., 0], np.minimum(a[..., 1], self.speed_cap), a[..., 2])
         self._fire = np.rint(a[..., 3]).astype(int)
+
+    def _apply_events(self, i: int, now: float) -> float:
+        """Apply copy ``i``'s events due by mission time ``now``; update its links. Returns the
+        reward of the losses they cause."""
+        reward = 0.0
+        schedule = self._schedule[i]
+        while self._applied[i] < len(schedule) and schedule[self._applied[i]].time <= now:
+            index = int(self._applied[i])
+            event = schedule[index]
+            self._applied[i] += 1
+            if isinstance(event, PopUpSAM):
+                row = self._slots[i][index]
+                self.unit_xy[i, row] = event.x, event.y
+                self.radar_range[i, row] = event.radar_range
+                self.kill_radius[i, row] = threats.SAM_KILL_FRACTION * event.radar_range
+                self.no_escape[i, row] = threats.SAM_NO_ESCAPE_FRACTION * event.radar_range
+                self.unit_active[i, row] = self.unit_alive[i, row] = True
+                self.unit_hits[i, row] = 0
+                continue
+            if isinstance(event, CommFailure):
+                continue  # the link is worked out below, from the failures applied
+            j = self.names.index(event.aircraft)
+            if isinstance(event, Damage):
+                envelope = self.envelopes[j]
+                cap = max(envelope.speed_min, event.speed_factor * envelope.speed_max)
+                self.speed_cap[i, j] = min(self.speed_cap[i, j], cap)
+                self.missiles[i, j] = max(0, self.missiles[i, j] - event.weapons_lost)
+                self.damaged[i, j] = True
+            elif isinstance(event, Loss) and self.alive[i, j]:
+                self.alive[i, j] = False
+                reward += MAV_LOSS if j == 0 else UAV_LOSS
+        self.link[i] = True
+        for event in schedule[:self._applied[i]]:
+            if isinstance(event, CommFailure) and now < event.time + event.duration:
+                self.link[i, self.names.index(event.aircraft)] = False
+        return reward
 
     def after_decision(self, world, randoms):
         k = len(self.names)
@@ -163,7 +452,10 @@ class Mission(TaskCore):
         reward = np.zeros(world.n)
         terminal = np.zeros(world.n, bool)
         discount = np.ones(world.n)
+        self._decisions += 1
         for i, random in enumerate(randoms):
+            # events due by the end of this decision
+            reward[i] += self._apply_events(i, self._decisions[i] * self.decision_interval)
             # weapons: each aircraft may fire one missile per decision
             for j in range(k):
                 unit = self._fire[i, j]
@@ -171,7 +463,7 @@ class Mission(TaskCore):
                     continue
                 self.missiles[i, j] -= 1
                 if self.unit_kind[i, unit] == RADAR or not self.unit_alive[i, unit]:
-                    continue  # wasted
+                    continue  # wasted (a radar, a dead unit, an inactive pop-up slot)
                 distance = np.linalg.norm(self.unit_xy[i, unit] - xy[i, j])
                 p_hit = HIT_PROBABILITY * math.sqrt(max(0.0, 1 - distance / MISSILE_RANGE))
                 if random.uniform() < p_hit:
@@ -198,7 +490,7 @@ class Mission(TaskCore):
                 terminal[i], discount[i] = True, 0.0
         return DecisionResult(reward, terminal, discount)
 
-    def observation(self, world):
+    def observation(self, world: World):
         xy = world.field("position")
         threat = np.stack([situation.combined_threat(xy[i, :, :2], self.units(i, True))
                            for i in range(world.n)])
@@ -207,15 +499,27 @@ class Mission(TaskCore):
                                    self.alive[..., None], self.missiles[..., None],
                                    threat[..., None]], axis=-1)
         units = np.concatenate([self.unit_xy, self.unit_kind[..., None], self.unit_alive[..., None],
-                                self.unit_hits[..., None], self.radar_range[..., None]], axis=-1)
+                                self.unit_hits[..., None], self.radar_range[..., None],
+                                self.unit_active[..., None]], axis=-1)
+        status = np.stack([self.link, self.speed_cap, self.damaged], axis=-1)
         return collections.OrderedDict(aircraft=aircraft.astype(float), units=units.astype(float),
                                        counters=self.counters.copy(),
-                                       task_locations=self.locations.copy())
+                                       task_locations=self.locations.copy(),
+                                       status=status.astype(float))
 
 
 @SUITE.add("benchmarking")
 def hut(random=None, environment_kwargs=None, **task_kwargs):
-    """The team destroys two critical targets in defended areas with minimal losses."""
+    """The team destroys two critical targets in defended areas with minimal losses.
+
+    Args:
+        random: the episode seed (an int or a RandomState).
+        environment_kwargs: passed to ``dm_control.rl.control.Environment``.
+        **task_kwargs: ``Mission``'s: ``events`` and ``random_events``.
+
+    Returns:
+        The dm_control environment.
+    """
     return make_environment(Mission(**task_kwargs), random, environment_kwargs)
 
 
