@@ -90,9 +90,23 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
+def _matvec(m: np.ndarray, v: np.ndarray, transpose: bool = False) -> np.ndarray:
+    """``m @ v`` (or ``m^T @ v``) over the last axes of (..., 3, 3) and (..., 3), written out
+    element by element. ``np.einsum`` picks its inner loop by the array's size, so the same
+    row could round differently in a batch of 1 and a batch of N; elementwise products and
+    sums round the same at any size, which keeps the batch bit-identical to single copies."""
+    out = np.empty(np.broadcast_shapes(m.shape[:-1], v.shape))
+    for i in range(3):
+        row = m[..., :, i] if transpose else m[..., i, :]
+        out[..., i] = row[..., 0] * v[..., 0] + row[..., 1] * v[..., 1] + row[..., 2] * v[..., 2]
+    return out
+
+
 def _quat_to_matrix(quat: np.ndarray) -> np.ndarray:
     """(..., 4) quaternions (w, x, y, z) to (..., 3, 3) rotation matrices."""
-    w, x, y, z = np.moveaxis(quat / np.linalg.norm(quat, axis=-1, keepdims=True), -1, 0)
+    w, x, y, z = np.moveaxis(quat, -1, 0)
+    norm = np.sqrt(w * w + x * x + y * y + z * z)  # elementwise: the same rounding at any batch size
+    w, x, y, z = w / norm, x / norm, y / norm, z / norm
     return np.stack([
         np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
         np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
@@ -121,12 +135,12 @@ class StateIndex:
         vel = qvel[:, self.dof[:, None] + np.arange(3)]
         omega = qvel[:, self.dof[:, None] + np.arange(3, 6)]        # body frame, FLU
         R = _quat_to_matrix(quat)                                   # (S, A, 3, 3)
-        arm = np.einsum("saij,aj->sai", R, self.cg)
+        arm = _matvec(R, self.cg)
         cg_pos = pos + arm
-        omega_w = np.einsum("saij,saj->sai", R, omega)
+        omega_w = _matvec(R, omega)
         cg_vel = vel + _cross(omega_w, arm)
         air_w = cg_vel - self.wind
-        air_b = np.einsum("saji,saj->sai", R, air_w)                # R^T v
+        air_b = _matvec(R, air_w, transpose=True)                   # R^T v
         if plugin_state is not None and (self.gust >= 0).all():
             air_b = air_b - plugin_state[:, self.gust[:, None] + np.arange(3)]
         u, v, w = air_b[..., 0], -air_b[..., 1], -air_b[..., 2]     # book frame

@@ -103,7 +103,7 @@ def rollout_until_last(env):
 @pytest.mark.parametrize("domain, task, kwargs, steps", [
     ("flocking", "heading60", {"time_limit": 4.0}, 20),  # crosses two resets
     ("pathplan", "navigate", {}, 8),
-    ("mission", "hut", {}, 5),
+    ("mission", "hut", {}, 40),  # rounding differences between batch sizes show after ~10
 ])
 def test_batch_equals_single_environments_exactly(domain, task, kwargs, steps):
     seeds = [11, 12, 13]
