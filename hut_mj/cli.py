@@ -304,13 +304,13 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    # the planner's commands keep their own argument parsers (planner/cli.py)
+    # the planner's commands keep their own argument parsers (hut_mj/mission/plan_cli.py)
     if argv[:1] == ["plan"]:
-        from planner.cli import plan_main
+        from hut_mj.mission.plan_cli import plan_main
 
         return plan_main(argv[1:])
     if argv[:2] == ["bench", "planner"]:
-        from planner.cli import bench_main
+        from hut_mj.mission.plan_cli import bench_main
 
         return bench_main(argv[2:])
     args = parser().parse_args(argv)

@@ -71,6 +71,7 @@ from planner.search import Planner, PlanningResult, SearchConfig, plan
 from planner.social import (
     EffortBalance,
     Intricacy,
+    Makespan,
     SocialRule,
     SocialRules,
     UndesirableSequence,
@@ -80,7 +81,7 @@ from planner.social import (
 __all__ = [
     "Action", "AllOf", "Among", "AnyOf", "Assign", "Attr", "AttributeKindError", "CausalLink", "Check",
     "Colour", "CyclicOrderingError", "Decrease", "Domain", "DomainError", "EffortBalance", "Eq", "ForEach",
-    "Ge", "Gt", "IACell", "IATable", "IAUse", "In", "Increase", "Insert", "Intricacy", "Le", "Lt", "Method",
+    "Ge", "Gt", "IACell", "IATable", "IAUse", "In", "Increase", "Insert", "Intricacy", "Le", "Lt", "Makespan", "Method",
     "Ne", "NoApplicableDecompositionError", "NoPlanFoundError", "Not", "NotIn", "Plan", "PlannedAction",
     "Planner", "PlannerError", "PlanningResult", "Problem", "Remove", "SearchConfig", "SocialRule",
     "SocialRules", "StateChange", "StaticAttributeWriteError", "Subtask", "Task", "UndefinedAttributeError",

@@ -11,6 +11,10 @@ For every team size the same problem is solved, in the same run, by
 
 Times are medians over repeats of the search alone (problem construction and GTPyhop's domain
 translation are excluded); nodes are tasks processed (decompositions plus actions tried).
+
+The problems come from the caller (``problem_for(size)``): ``hut bench planner`` builds them
+from the mission suite's scenario (``hut_mj.mission.world``), since the planner itself holds no
+scenario or threat model.
 """
 
 from __future__ import annotations
@@ -18,13 +22,14 @@ from __future__ import annotations
 import platform
 import statistics
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any
 
 from planner.gtpyhop_bridge import solve_with_gtpyhop
-from planner.hut import HUTScenario, build_problem, hut_social_rules
+from planner.hut import hut_social_rules
+from planner.problem import Problem
 from planner.search import Planner, SearchConfig
 from planner.social import SocialRules
 
@@ -54,17 +59,18 @@ def _median_run(run, repeats: int) -> tuple[float, list[float], Any]:
     return statistics.median(seconds), seconds, result
 
 
-def bench_size(size: int, config: BenchConfig) -> dict[str, Any]:
+def bench_size(size: int, config: BenchConfig, problem_for: Callable[[int], Problem]) -> dict[str, Any]:
     """Benchmark one team size.
 
     Args:
         size: Number of aircraft.
         config: Benchmark configuration.
+        problem_for: Builds the HUT problem of a team size.
 
     Returns:
         JSON-ready measurements for this size.
     """
-    problem = build_problem(HUTScenario(size))
+    problem = problem_for(size)
     full_config = SearchConfig(social=hut_social_rules(), max_nodes=config.max_nodes)
     first_config = SearchConfig(social=SocialRules.none(), optimise=False, max_nodes=None)
     full_planner = Planner(problem, full_config)
@@ -77,8 +83,8 @@ def bench_size(size: int, config: BenchConfig) -> dict[str, Any]:
     first_sequence = [(a.name, *a.args) for a in first.best.actions]
     return {
         "aircraft": size,
-        "task_locations": 4 * (size // 5),
-        "targets": 2 * (size // 5),
+        "task_locations": len(problem.schema().static[("Mission", "locations")]),
+        "targets": len(problem.schema().by_type["Target"]),
         "ours": {
             "seconds": ours_s,
             "seconds_all": ours_all,
@@ -110,16 +116,17 @@ def bench_size(size: int, config: BenchConfig) -> dict[str, Any]:
     }
 
 
-def run_benchmark(config: BenchConfig) -> dict[str, Any]:
+def run_benchmark(config: BenchConfig, problem_for: Callable[[int], Problem]) -> dict[str, Any]:
     """Run the benchmark for every size.
 
     Args:
         config: Benchmark configuration.
+        problem_for: Builds the HUT problem of a team size.
 
     Returns:
         JSON-ready report with per-size rows and the goals checked.
     """
-    rows = [bench_size(size, config) for size in config.sizes]
+    rows = [bench_size(size, config, problem_for) for size in config.sizes]
     five = next((row for row in rows if row["aircraft"] == 5), None)
     try:
         gtpyhop_version = metadata.version("gtpyhop-core")

@@ -1132,6 +1132,8 @@ class Domain:
         self._entity_type_hints: dict[str, str] = {}
         #: Optional whole-agenda lower bound: ``(function, covers)`` (see :meth:`set_agenda_bound`).
         self.agenda_bound: tuple[Callable[..., float], frozenset[str]] | None = None
+        #: Optional lower bound on the final makespan (see :meth:`set_makespan_bound`).
+        self.makespan_bound: Callable[..., float] | None = None
 
     def entity_type(self, name: str, *, agent: bool = False, **attributes: AttributeSpec) -> EntityType:
         """Declare an entity type.
@@ -1218,6 +1220,21 @@ class Domain:
                 ``min_cost`` is then left out of the search's bound (never counted twice).
         """
         self.agenda_bound = (function, frozenset(covers))
+        self._compiled = None
+
+    def set_makespan_bound(self, function: Callable[..., float]) -> None:
+        """Declare a lower bound on the makespan every completion of a search node reaches.
+
+        The search uses it only when the ``makespan`` social rule is active: it adds the rule's
+        weight times the amount by which the bound exceeds the node's makespan so far.
+
+        Args:
+            function: ``function(view, agenda, ordered, agent_ends) -> float``: as for
+                :meth:`set_agenda_bound`, plus ``agent_ends``, each agent's end time of its last
+                action so far (its next action starts no earlier). It must be a lower bound on
+                the end time of the last action of every completion.
+        """
+        self.makespan_bound = function
         self._compiled = None
 
     def entity_type_of_name_hint(self, entity: str) -> str:

@@ -43,7 +43,7 @@ from planner.errors import (
 from planner.lang import CompiledAction, CompiledDomain, CompiledMethod, CompiledTask, CompiledTerm
 from planner.plan import CausalLink, Plan, PlannedAction, TreeNode, fill_tree_agents, format_call
 from planner.problem import Key, Problem, StateChange, StateSchema, StateView, StateWriter, WorldState
-from planner.social import SocialRule, SocialRules, StepContext, score_plan
+from planner.social import Makespan, SocialRule, SocialRules, StepContext, score_plan
 
 _INFINITY = math.inf
 _TOLERANCE = 1e-9
@@ -279,6 +279,11 @@ class Planner:
         agenda_bound = problem.domain.agenda_bound if self.config.lower_bounds and self.config.optimise else None
         self._agenda_bound = None if agenda_bound is None else agenda_bound[0]
         self._agenda_covers = frozenset() if agenda_bound is None else agenda_bound[1]
+        makespan_rules = [rule for rule in self.monotone if isinstance(rule, Makespan)]
+        self._makespan_bound = (
+            problem.domain.makespan_bound if makespan_rules and self.config.lower_bounds and self.config.optimise else None
+        )
+        self._makespan_weight = sum(rule.weight for rule in makespan_rules)
         self._ordered = self.config.interleaving == "leftmost"  # the agenda is processed in order
         self._prepare_bounds()
         self._goals = self._prepare_goals()
@@ -595,11 +600,19 @@ class Planner:
         return float(function(view, dict(zip(params, args))))
 
     def _agenda_value(self, node: _Node) -> float:
-        """The domain's agenda bound on ``node`` (``Domain.set_agenda_bound``; 0 without one).
-        It depends on the whole agenda, so it is computed on every node."""
-        if self._agenda_bound is None:
-            return 0.0
-        return float(self._agenda_bound(StateView(self.schema, node.dynamic), node.agenda, self._ordered))
+        """The domain's agenda bound on ``node`` (``Domain.set_agenda_bound``) plus the makespan
+        still to come (``Domain.set_makespan_bound``, times the makespan rule's weight); 0
+        without them. It depends on the whole agenda, so it is computed on every node."""
+        value = 0.0
+        if self._agenda_bound is not None:
+            value = float(self._agenda_bound(StateView(self.schema, node.dynamic), node.agenda, self._ordered))
+        if self._makespan_bound is not None:
+            ends = {agent: track[0] for agent, track in node.tracks.items()}
+            now = max(ends.values(), default=0.0)
+            bound = float(self._makespan_bound(StateView(self.schema, node.dynamic), node.agenda, self._ordered, ends))
+            if bound > now:
+                value += self._makespan_weight * (bound - now)
+        return value
 
     def _dynamic_bound(self, node: _Node) -> float:
         """Sum of the re-evaluated bounds of the node's dynamic-bound tasks; also records in
@@ -769,7 +782,11 @@ class Planner:
             previous[agent] = recent
             new_tracks[agent] = (end, count + 1, (recent + (planned,))[-history:] if history else ())
         if self.monotone:
-            context = StepContext(planned, previous, gaps, links)
+            makespan = 0.0
+            for track in tracks.values():
+                if track[0] > makespan:
+                    makespan = track[0]
+            context = StepContext(planned, previous, gaps, links, makespan)
             penalties = []
             social = node.social
             for p, rule in zip(node.penalties, self.monotone):

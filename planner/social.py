@@ -11,6 +11,10 @@ Built-in rules (the paper's four):
 * :class:`EffortBalance` - population standard deviation of the number of actions per agent.
 * :class:`Intricacy` - causal links between actions of different agents' streams.
 * :class:`UndesirableSequence` - occurrences of a user-given action sequence in one stream.
+
+And one the paper's objective implies ("minimising the elapsed mission time"):
+
+* :class:`Makespan` - the time the last action ends, so that a plan values parallel work.
 """
 
 from __future__ import annotations
@@ -40,12 +44,14 @@ class StepContext:
         gaps: For each of its agents, the time it waited since its previous action (0 for the
             agent's first action).
         new_links: Causal links ending at the appended action.
+        makespan: End time of the partial plan's last action before this one (0 for none).
     """
 
     action: "PlannedAction"
     previous: dict[str, tuple["PlannedAction", ...]]
     gaps: dict[str, float]
     new_links: tuple["CausalLink", ...]
+    makespan: float = 0.0
 
 
 class SocialRule(abc.ABC):
@@ -126,6 +132,19 @@ class WastedTime(SocialRule):
             for before, after in zip(stream, stream[1:]):
                 total += max(0.0, after.start - before.end)
         return total
+
+
+class Makespan(SocialRule):
+    """Time at which the plan's last action ends (the elapsed mission time)."""
+
+    name = "makespan"
+    monotone = True
+
+    def step(self, context: StepContext) -> float:
+        return max(0.0, context.action.end - context.makespan)
+
+    def final(self, plan: "Plan") -> float:
+        return plan.makespan
 
 
 class EffortBalance(SocialRule):
@@ -246,6 +265,7 @@ class SocialRules:
         wasted_time: Weight per time step an agent waits between its actions.
         effort_balance: Weight per unit of standard deviation of actions per agent.
         intricacy: Weight per causal link crossing between agents' streams.
+        makespan: Weight per time unit of the plan's makespan (0: not valued).
         undesirable: Undesirable sequences (each with its own weight).
         extra: Further :class:`SocialRule` objects (pluggable rules).
     """
@@ -253,13 +273,14 @@ class SocialRules:
     wasted_time: float = 0.2
     effort_balance: float = 2.0
     intricacy: float = 0.5
+    makespan: float = 0.0
     undesirable: list[UndesirableSequence] = field(default_factory=list)
     extra: list[SocialRule] = field(default_factory=list)
 
     @classmethod
     def none(cls) -> "SocialRules":
         """No social rules at all (plans minimise action cost only)."""
-        return cls(wasted_time=0.0, effort_balance=0.0, intricacy=0.0)
+        return cls(wasted_time=0.0, effort_balance=0.0, intricacy=0.0, makespan=0.0)
 
     def rules(self) -> list[SocialRule]:
         """The active rules (those with a positive weight), built-ins first.
@@ -274,6 +295,8 @@ class SocialRules:
             rules.append(EffortBalance(self.effort_balance))
         if self.intricacy > 0:
             rules.append(Intricacy(self.intricacy))
+        if self.makespan > 0:
+            rules.append(Makespan(self.makespan))
         rules.extend(rule for rule in self.undesirable if rule.weight > 0)
         rules.extend(rule for rule in self.extra if rule.weight > 0)
         names = [rule.name for rule in rules]
@@ -286,7 +309,7 @@ class SocialRules:
         """Return a copy with some built-in weights changed.
 
         Args:
-            **weights: ``wasted_time``, ``effort_balance`` and/or ``intricacy``.
+            **weights: ``wasted_time``, ``effort_balance``, ``intricacy`` and/or ``makespan``.
 
         Returns:
             The new configuration.
@@ -294,7 +317,7 @@ class SocialRules:
         Raises:
             DomainError: On an unknown rule name.
         """
-        known = {"wasted_time", "effort_balance", "intricacy"}
+        known = {"wasted_time", "effort_balance", "intricacy", "makespan"}
         unknown = sorted(set(weights) - known)
         if unknown:
             raise DomainError(f"unknown social rule weight(s) {unknown}; known: {sorted(known)}")
@@ -302,6 +325,7 @@ class SocialRules:
             "wasted_time": self.wasted_time,
             "effort_balance": self.effort_balance,
             "intricacy": self.intricacy,
+            "makespan": self.makespan,
         }
         values.update(weights)
         return SocialRules(undesirable=list(self.undesirable), extra=list(self.extra), **values)

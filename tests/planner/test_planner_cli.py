@@ -1,22 +1,17 @@
-"""``hut plan`` and ``hut bench planner`` entry points, called directly and via ``python -m``."""
+"""``hut plan`` and ``hut bench planner`` entry points (on the mission suite's scenarios)."""
 
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
-from planner.cli import bench_main, plan_main
-
-REPO = Path(__file__).resolve().parents[2]
+from hut_mj.mission.plan_cli import bench_main, plan_main
 
 
 def test_plan_writes_every_output(tmp_path, capsys):
     out = tmp_path / "plan"
-    assert plan_main(["--domain", "hut", "--out", str(out), "--max-nodes", "3000", "--k", "2"]) == 0
+    assert plan_main(["--seed", "0", "--out", str(out), "--max-nodes", "3000", "--k", "2"]) == 0
     printed = capsys.readouterr().out
     assert "Cost breakdown (best plan)" in printed
     for name in ("plan_tree.dot", "action_streams.png", "summary.txt", "plan.json", "ia_table.html"):
@@ -29,15 +24,15 @@ def test_plan_writes_every_output(tmp_path, capsys):
 def test_plan_replans_after_events(tmp_path, capsys):
     out = tmp_path / "events"
     code = plan_main(["--out", str(out), "--quiet", "--max-nodes", "3000", "--lose", "UAVzd1",
-                      "--comm-fail", "UAVz2", "--at", "12"])
+                      "--comm-fail", "UAVz2", "--at", "120"])
     assert code == 0
     printed = capsys.readouterr().out
     assert "replan_summary: " in printed
     summary = (out / "replan_summary.txt").read_text()
-    assert "replanned at t=12 after: aircraft UAVzd1 lost; communication failure on UAVz2" in summary
+    assert "replanned at t=120 after: aircraft UAVzd1 lost; communication failure on UAVz2" in summary
     data = json.loads((out / "replan_plan.json").read_text())
     executed = [a for a in data["plans"][0]["actions"] if a["executed"]]
-    assert executed and all(a["start"] < 12 for a in executed)
+    assert executed and all(a["start"] < 120 for a in executed)
 
 
 def test_plan_reports_errors_and_usage(tmp_path, capsys):
@@ -46,6 +41,9 @@ def test_plan_reports_errors_and_usage(tmp_path, capsys):
     assert plan_main(["--lose", "UAVx1", "--out", str(tmp_path), "--max-nodes", "500"]) == 1
     assert "unknown aircraft 'UAVx1'" in capsys.readouterr().err
     assert plan_main(["--weight", "wasted", "--out", str(tmp_path)]) == 2
+    for bad in ("nan", "-5", "inf"):
+        assert plan_main(["--at", bad, "--out", str(tmp_path)]) == 2
+        assert "--at must be a finite time >= 0 s" in capsys.readouterr().err
     assert plan_main(["--help"]) == 0
     assert "usage: hut plan" in capsys.readouterr().out
 
@@ -74,15 +72,3 @@ def test_bench_table_and_file(tmp_path, capsys):
     assert "GTPyhop ms" in table and "goals:" in table
     assert json.loads(out.read_text())["sizes"][0]["aircraft"] == 5
     assert bench_main(["--repeats", "0"]) == 2
-
-
-def test_python_dash_m_planner(tmp_path):
-    out = tmp_path / "m"
-    completed = subprocess.run(
-        [sys.executable, "-m", "planner", "plan", "--first", "--quiet", "--no-svg", "--out", str(out)],
-        cwd=REPO, capture_output=True, text=True, timeout=120,
-    )
-    assert completed.returncode == 0, completed.stderr
-    assert (out / "plan_tree.dot").is_file()
-    usage = subprocess.run([sys.executable, "-m", "planner", "nonsense"], cwd=REPO, capture_output=True, text=True)
-    assert usage.returncode == 2 and "unknown command" in usage.stderr

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from planner.hut import HUTScenario, build_problem
+from hut_mj.mission.plan_cli import problem_for
 from planner.search import Planner, SearchConfig
 from planner.social import SocialRules
 from planner_domains import delivery_problem, workshop_problem
@@ -23,7 +23,7 @@ def _ours(problem):
 
 @pytest.mark.parametrize("size", [5, 10])
 def test_gtpyhop_finds_our_first_plan_on_the_hut_domain(size):
-    problem = build_problem(HUTScenario(size))
+    problem = problem_for(0, size)
     ours, nodes = _ours(problem)
     reference = solve_with_gtpyhop(problem)
     assert reference.plan == ours
@@ -50,5 +50,8 @@ def test_gtpyhop_reports_no_plan_like_we_do():
     strike = table.subtask("strike")
     for kind in ("MAV", "UAV_ZD"):
         strike.cells[kind] = dataclasses.replace(strike.cells[kind], performer=Colour.RED)
-    problem = build_problem(HUTScenario(5), ia_table=table)
+    from hut_mj.mission.world import build_world, initial_snapshot
+    from planner.hut import build_problem
+
+    problem = build_problem(build_world(initial_snapshot(0)), ia_table=table)
     assert solve_with_gtpyhop(problem).plan is None

@@ -7,7 +7,7 @@ import dataclasses
 import pytest
 
 from planner.errors import DomainError, NoApplicableDecompositionError
-from planner.hut import hut_ia_table
+from planner.hut import hut_ia_table, hut_social_rules
 from planner.ia import OPD, Colour, IACell, cell, table_from_rows
 from planner.lang import Action, Assign, Domain, Eq, IAUse, Method, Subtask, Task, dynamic, static
 from planner.problem import Problem
@@ -135,14 +135,19 @@ def test_html_and_terminal_rendering():
 
 
 def test_hut_table_changes_the_plan(hut5_result):
-    strikers = {a.args[0] for a in hut5_result.best.actions if a.name == "strike"}
-    assert strikers == {"MAV", "UAVzd1"}  # by default the MAV and a UAV_ZD strike
+    best = hut5_result.best
+    strikers = {a.args[0] for a in best.actions if a.name == "strike"}
+    assert strikers == {"UAVzd1", "UAVzd2"}  # by default the UAV_ZDs strike; the MAV stays back
+    assert {a.args[1] for a in best.actions if a.name == "identify_confirmed"} == {"MAV"}
+    # Without the MAV's support in identification, only a green performer may identify alone:
+    # the MAV itself must fly there.
     table = hut_ia_table()
-    strike = table.subtask("strike")
-    strike.cells["MAV"] = dataclasses.replace(strike.cells["MAV"], performer=Colour.RED)
+    identify = table.subtask("identify")
+    identify.cells["MAV"] = dataclasses.replace(identify.cells["MAV"], supporter=Colour.RED)
     result = Planner(_hut_problem_with(table), SearchConfig(social=SocialRules.none(), max_nodes=30_000)).plan()
-    strikers = {a.args[0] for a in result.best.actions if a.name == "strike"}
-    assert strikers == {"UAVzd1", "UAVzd2"}
+    assert not any(a.name == "identify_confirmed" for a in result.best.actions)
+    assert {a.args[0] for a in result.best.actions if a.name == "identify"} == {"MAV"}
+    assert any(a.name == "fly_to" and a.args[0] == "MAV" for a in result.best.actions)
 
 
 def test_hut_table_ruling_out_uav_strikes_leaves_too_few_missiles():
@@ -152,9 +157,10 @@ def test_hut_table_ruling_out_uav_strikes_leaves_too_few_missiles():
     with pytest.raises(NoApplicableDecompositionError) as caught:
         Planner(_hut_problem_with(table), SearchConfig(social=SocialRules.none(), optimise=False)).plan()
     text = str(caught.value)
-    assert "deepest failing compound task: Attack(CT2)" in text
+    # the MAV's 2 missiles went to the first target, nobody else may strike the second
+    assert "deepest failing compound task: Attack(CT1)" in text
     assert "IA: UAVzd1 has no capability to perform strike (red)" in text
-    assert "MAV.missiles >= CT2.missiles_needed (is 0)" in text  # the MAV's 2 missiles went to CT1
+    assert "Strike(?t=CT1, ?a=MAV): MAV.missiles >= CT1.missiles_needed (is 0)" in text
 
 
 def test_hut_table_lets_uav_z_search_alone_when_green():
@@ -165,12 +171,13 @@ def test_hut_table_lets_uav_z_search_alone_when_green():
     assert planner.ia.may_perform("search", "UAVz1", problem_default.initial_state().view(), supported=False)
     search.cells["UAV_Z"] = dataclasses.replace(search.cells["UAV_Z"], performer=Colour.GREEN)
     problem = _hut_problem_with(table)
-    result = Planner(problem, SearchConfig(social=SocialRules.none(), k_best=1, max_nodes=30_000)).plan()
+    result = Planner(problem, SearchConfig(social=hut_social_rules(), k_best=1, max_nodes=30_000)).plan()
     solo = [a for a in result.best.actions if a.name == "search"]
     assert any(a.args[0].startswith("UAVz") for a in solo)
 
 
 def _hut_problem_with(table):
-    from planner.hut import HUTScenario, build_problem
+    from hut_mj.mission.world import build_world, initial_snapshot
+    from planner.hut import build_problem
 
-    return build_problem(HUTScenario(5), ia_table=table)
+    return build_problem(build_world(initial_snapshot(0)), ia_table=table)

@@ -11,6 +11,7 @@ from planner.plan import CausalLink, Plan, PlannedAction
 from planner.social import (
     EffortBalance,
     Intricacy,
+    Makespan,
     SocialRules,
     StepContext,
     UndesirableSequence,
@@ -44,6 +45,7 @@ def test_built_in_rules_on_a_known_plan():
     assert EffortBalance(1.0).final(plan) == pytest.approx(math.sqrt(sum((c - mean) ** 2 for c in counts) / 3))
     assert Intricacy(1.0).final(plan) == 1.0
     assert UndesirableSequence(("go", "go", "go"), 1.0).final(plan) == 1.0  # once, in b's stream
+    assert Makespan(1.0).final(plan) == 8.0  # the joint lift ends last
 
 
 def test_undesirable_sequences_count_consecutive_occurrences_per_stream():
@@ -60,19 +62,23 @@ def test_undesirable_sequences_count_consecutive_occurrences_per_stream():
 
 def test_step_increments_add_up_to_final_for_monotone_rules():
     plan = _plan()
-    rules = [WastedTime(1.0), Intricacy(1.0), UndesirableSequence(("go", "go"), 1.0)]
+    rules = [WastedTime(1.0), Intricacy(1.0), UndesirableSequence(("go", "go"), 1.0), Makespan(1.0)]
     totals = [0.0] * len(rules)
     previous = {agent: () for agent in plan.agents}
     free = {agent: None for agent in plan.agents}
+    makespan = 0.0
     for action in sorted(plan.actions, key=lambda a: (a.start, a.index)):
         gaps = {agent: (action.start - free[agent]) if free[agent] is not None else 0.0 for agent in action.agents}
         context = StepContext(action, {agent: previous[agent] for agent in action.agents}, gaps,
-                              tuple(link for link in plan.links if link.consumer == action.index))
+                              tuple(link for link in plan.links if link.consumer == action.index), makespan)
         for i, rule in enumerate(rules):
-            totals[i] += rule.step(context)
+            step = rule.step(context)
+            assert step >= 0.0
+            totals[i] += step
         for agent in action.agents:
             previous[agent] = previous[agent] + (action,)
             free[agent] = action.end
+        makespan = max(makespan, action.end)
     assert totals == [rule.final(plan) for rule in rules]
 
 
@@ -95,3 +101,5 @@ def test_rule_configuration_errors():
         SocialRules(undesirable=[UndesirableSequence(("a",)), UndesirableSequence(("a",))]).rules()
     assert SocialRules.none().rules() == []
     assert SocialRules().with_weights(intricacy=3.0).intricacy == 3.0
+    assert [rule.name for rule in SocialRules(makespan=0.5).rules()][-1] == "makespan"
+    assert SocialRules().with_weights(makespan=2.0).rules()[-1].weight == 2.0

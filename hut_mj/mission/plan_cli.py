@@ -1,8 +1,8 @@
-"""Command-line entry points: ``hut plan`` and ``hut bench planner``.
+"""``hut plan`` and ``hut bench planner``: the HTN planner on the mission suite's scenarios.
 
 ``plan_main`` and ``bench_main`` take the arguments after the command words and return an exit
-status, so ``hut_mj.cli`` can wire them in; ``python -m planner plan ...`` and
-``python -m planner bench ...`` run them directly.
+status, so ``hut_mj.cli`` can wire them in. Both plan the world the mission suite flies: the
+seeded scenario of ``mission/hut`` at its start, through ``hut_mj.mission.world``.
 """
 
 from __future__ import annotations
@@ -17,7 +17,22 @@ from planner.atomic import atomic_write_text
 from planner.errors import DomainError, PlannerError
 from planner.social import SocialRules
 
-DOMAINS = ("hut",)
+
+
+def problem_for(seed: int, aircraft: int = 5):
+    """The HUT problem of the mission scenario ``seed`` at its start (``aircraft`` a multiple of
+    5: that many packages of the team side by side).
+
+    Raises:
+        DomainError: A team size that is not a positive multiple of 5.
+    """
+    from hut_mj.mission.world import initial_snapshot, build_world
+    from planner.hut import build_problem
+
+    if aircraft < 5 or aircraft % 5:
+        raise DomainError(f"HUT team size must be a positive multiple of 5 (MAV + 2 formations per package), "
+                          f"got {aircraft}")
+    return build_problem(build_world(initial_snapshot(seed), packages=aircraft // 5))
 
 
 def _weight(text: str) -> tuple[str, float]:
@@ -30,13 +45,23 @@ def _weight(text: str) -> tuple[str, float]:
         raise argparse.ArgumentTypeError(f"weight {text!r}: {value!r} is not a number") from None
 
 
+def _time(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not (value >= 0.0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"--at must be a finite time >= 0 s, got {text}")
+    return value
+
+
 def _plan_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="hut plan",
         description="Plan a mission with the explainable HTN planner and write the plan tree (DOT/SVG), "
         "the action streams (Gantt PNG), a text summary with the cost breakdown and JSON.",
     )
-    parser.add_argument("--domain", choices=DOMAINS, default="hut", help="planning domain (default: hut)")
+    parser.add_argument("--seed", type=int, default=0, help="mission scenario seed (mission/hut), default 0")
     parser.add_argument("--out", type=Path, default=Path("plan_out"), help="output directory (default: plan_out)")
     parser.add_argument("--aircraft", type=int, default=5, help="team size, a multiple of 5 (default: 5)")
     parser.add_argument("--k", type=int, default=1, help="number of best plans to keep and compare (default: 1)")
@@ -51,7 +76,7 @@ def _plan_parser() -> argparse.ArgumentParser:
                         help="replan after a communication failure on this aircraft")
     parser.add_argument("--destroyed", action="append", default=[], metavar="TARGET",
                         help="replan after finding this target already destroyed")
-    parser.add_argument("--at", type=float, default=None,
+    parser.add_argument("--at", type=_time, default=None,
                         help="time of the events (default: a third of the first plan's makespan)")
     parser.add_argument("--no-svg", action="store_true", help="do not run Graphviz even if it is installed")
     parser.add_argument("--show-ia", action="store_true", help="print the IA table in the terminal")
@@ -90,9 +115,9 @@ def plan_main(argv: Sequence[str]) -> int:
         config = SearchConfig(social=social, k_best=args.k, optimise=not args.first, time_limit_s=args.time_limit)
         if args.max_nodes is not None:
             config.max_nodes = args.max_nodes
-        problem = hut.build_problem(hut.HUTScenario(args.aircraft))
+        problem = problem_for(args.seed, args.aircraft)
         result = Planner(problem, config).plan()
-        title = f"HUT mission, {args.aircraft} aircraft"
+        title = f"HUT mission (scenario {args.seed}), {args.aircraft} aircraft"
         files = write_outputs(result, args.out, title, problem, svg=not args.no_svg)
         written = dict(files.paths)
         events = _events(args, problem)
@@ -154,6 +179,7 @@ def _bench_parser() -> argparse.ArgumentParser:
         "(gtpyhop-core) solving the same decomposition without social rules, in the same run.",
     )
     parser.add_argument("--sizes", type=int, nargs="+", default=[5, 10, 20], help="team sizes (default: 5 10 20)")
+    parser.add_argument("--seed", type=int, default=0, help="mission scenario seed (default 0)")
     parser.add_argument("--repeats", type=int, default=5, help="repeats per measurement, median reported (default: 5)")
     parser.add_argument("--max-nodes", type=int, default=None, help="node bound of the full planner (default: 100000)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON instead of a table")
@@ -183,7 +209,7 @@ def bench_main(argv: Sequence[str]) -> int:
     if args.max_nodes is not None:
         config.max_nodes = args.max_nodes
     try:
-        report = run_benchmark(config)
+        report = run_benchmark(config, lambda size: problem_for(args.seed, size))
     except (PlannerError, DomainError) as error:
         print(f"hut bench planner: {error}", file=sys.stderr)
         return 1

@@ -1,0 +1,288 @@
+"""One world: the planner's HUT problem built from a mission-suite state.
+
+The mission suite (``hut_mj.suite.mission``) draws the scenario and flies it; this module turns
+what the team observes of it (the suite's observation) and what the runtime knows has been done
+into a :class:`planner.hut.HUTWorld`, in metres and seconds:
+
+* **Places**: ``Base`` (where the team starts, the origin), one *station* per task location
+  (where aircraft search, identify, strike and assess it from; see :func:`stations`), and an
+  ``At_<aircraft>`` place for each aircraft away from both (mid-mission replanning).
+* **Threat**: the planner's exposures and site threats are integrals of ``hut_mj.situation``'s
+  combined threat Ts of the units the team sees (targets excluded), the field the aircraft fly
+  through and the D3QN path planner sees. The SAM site of area k (suite unit 2 + k) defends
+  task location TL(k+1): a ``suppress`` from that station destroys it. Pop-up SAMs defend no
+  place: the plan treats them as permanent.
+* **Aircraft**: planning speed = the transit speed the executor flies (``TRANSIT_SPEED``),
+  capped by the aircraft's current maximum (damage); missiles, link and losses as observed.
+* **Targets**: ``CT1``/``CT2`` are suite units 0/1, each at the task location it sits on; a
+  strike fires the hits it still needs (2 less the hits it took).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import hut_mj
+from hut_mj import situation
+from hut_mj.suite import mission as mission_suite
+from planner.hut import AircraftSpec, HUTWorld, Place, TargetSpec, build_tables
+
+BASE = "Base"
+#: The paper's team, (name, planner kind, formation).
+TEAM = (("MAV", "MAV", None), ("UAVz1", "UAV_Z", "Formation1"), ("UAVzd1", "UAV_ZD", "Formation1"),
+        ("UAVz2", "UAV_Z", "Formation2"), ("UAVzd2", "UAV_ZD", "Formation2"))
+KIND_OF_AIRFRAME = {"mav": "MAV", "uav_z": "UAV_Z", "uav_zd": "UAV_ZD"}
+#: [design] Ground speed every aircraft flies between places, m/s: the suite's team speed,
+#: inside every airframe's band, so formations stay together.
+TRANSIT_SPEED = mission_suite.TEAM_SPEED
+#: [design] Radius of the loiter orbit on station, m: the turn radius of a 20 deg bank at the
+#: transit speed, v^2 / (g tan 20 deg).
+LOITER_RADIUS = TRANSIT_SPEED ** 2 / (9.81 * math.tan(math.radians(20.0)))
+#: [design] Farthest a station may be from its task location, m (the EO sensor's range).
+STATION_RANGE = 1500.0
+#: An aircraft within this distance of a place's point counts as being there, m.
+AT_PLACE = 2.0 * LOITER_RADIUS
+
+# rows and columns of the suite's observation
+_X, _Y, _ALIVE, _MISSILES = 0, 1, 6, 7
+_UNIT_ALIVE, _HITS = 3, 4
+
+
+@dataclass(frozen=True)
+class Progress:
+    """What the team has done so far, as the runtime saw it happen.
+
+    Attributes:
+        searched: Task locations searched (``"TL1"``, ...).
+        identified: Targets identified (``"CT1"``, ...).
+        assessed: Targets assessed.
+        planned: Whether the operator approved a plan already.
+        returned: Aircraft that have flown home (their mission is over).
+    """
+
+    searched: frozenset[str] = frozenset()
+    identified: frozenset[str] = frozenset()
+    assessed: frozenset[str] = frozenset()
+    planned: bool = False
+    returned: frozenset[str] = frozenset()
+
+
+def threat_units(units_obs: np.ndarray) -> tuple[situation.Units, list[int]]:
+    """The living threat units (SAMs, radars) of a ``units`` observation and their rows."""
+    return (mission_suite.units_from_observation(units_obs),
+            [int(r) for r in mission_suite.unit_rows(units_obs)])
+
+
+def _ring(centre: np.ndarray, radius: float, count: int = 24) -> np.ndarray:
+    angles = np.linspace(0.0, 2 * math.pi, count, endpoint=False)
+    return centre + radius * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+
+
+def stations(task_locations: np.ndarray, units: situation.Units) -> np.ndarray:
+    """The station of every task location: the centre of the loiter orbit it is worked from.
+
+    [design] Candidates lie on rings of 0-``STATION_RANGE`` m (every 150 m, 24 bearings) around
+    the task location; each is scored on its loiter circle (``LOITER_RADIUS``): 10 x the mean
+    Ts of the SAM sites (what shoots) + the mean Ts of every unit (radar detection) + 0.05 per
+    km from the task location (closer gives better shots). The least score wins (ties: the
+    first candidate, so the choice is deterministic).
+
+    Args:
+        task_locations: (L, 2) m.
+        units: The threat units (``threat_units``).
+
+    Returns:
+        (L, 2) station centres, m.
+    """
+    sams = units.subset(units.sam)
+    radii = np.arange(0.0, STATION_RANGE + 1.0, 150.0)
+    bearings = np.linspace(0.0, 2 * math.pi, 24, endpoint=False)
+    offsets = np.concatenate([[[0.0, 0.0]]] + [r * np.stack([np.cos(bearings), np.sin(bearings)], -1)
+                                               for r in radii[1:]])
+    circle = _ring(np.zeros(2), LOITER_RADIUS)
+    out = []
+    for location in np.asarray(task_locations, float):
+        candidates = location + offsets                        # (C, 2)
+        orbit = candidates[:, None, :] + circle[None]          # (C, 24, 2)
+        score = (10.0 * situation.combined_threat(orbit, sams).mean(axis=1)
+                 + situation.combined_threat(orbit, units).mean(axis=1)
+                 + 0.05 * np.linalg.norm(offsets, axis=1) / 1000.0)
+        out.append(candidates[int(np.argmin(score))])
+    return np.array(out)
+
+
+@dataclass(frozen=True)
+class MissionSnapshot:
+    """A mission-suite state as the team knows it.
+
+    Attributes:
+        time: Mission time, s.
+        aircraft: The observation's ``aircraft`` rows (x, y, altitude, course, airspeed, roll,
+            alive, missiles, Ts).
+        units: The observation's ``units`` rows.
+        task_locations: (4, 2) m.
+        comm: Per aircraft: data link up.
+        speed_max: Per aircraft: maximum speed now, m/s.
+        at: Per aircraft: the place it is on (name), or ``None`` when it is between places.
+        progress: What has been done.
+        station_xy: The stations (default: computed from the units with :func:`stations`).
+    """
+
+    time: float
+    aircraft: np.ndarray
+    units: np.ndarray
+    task_locations: np.ndarray
+    comm: tuple[bool, ...]
+    speed_max: tuple[float, ...]
+    at: Mapping[str, str | None] = field(default_factory=dict)
+    progress: Progress = field(default_factory=Progress)
+    station_xy: np.ndarray | None = None
+
+    @classmethod
+    def from_observation(cls, observation: Mapping[str, np.ndarray], time: float,
+                         at: Mapping[str, str | None] | None = None, progress: Progress | None = None,
+                         station_xy: np.ndarray | None = None) -> "MissionSnapshot":
+        """The snapshot of one copy's mission observation (``status`` read when present)."""
+        aircraft = np.asarray(observation["aircraft"], float)
+        status = observation.get("status")
+        if status is not None:
+            status = np.asarray(status, float)
+            comm = tuple(bool(v > 0.5) for v in status[:, 0])
+            speed_max = tuple(float(v) for v in status[:, 1])
+        else:
+            comm = (True,) * len(aircraft)
+            speed_max = tuple(float(e.speed_max) for e in _envelopes())
+        return cls(float(time), aircraft, np.asarray(observation["units"], float),
+                   np.asarray(observation["task_locations"], float), comm, speed_max,
+                   dict(at or {}), progress or Progress(), station_xy)
+
+
+def initial_snapshot(seed: int) -> MissionSnapshot:
+    """The start of the mission scenario ``seed`` of ``mission/hut`` (as its first observation).
+
+    Args:
+        seed: The scenario seed (the suite task's ``random``).
+
+    Returns:
+        The snapshot at time 0.
+    """
+    from hut_mj import suite
+
+    return MissionSnapshot.from_observation(
+        suite.load("mission", "hut", task_kwargs={"random": seed}).reset().observation, 0.0)
+
+
+def _envelopes():
+    return [hut_mj.find_aircraft(hut_mj.load_airframe(airframe)).envelope for _, airframe in hut_mj.TEAM]
+
+
+def target_locations(snapshot: MissionSnapshot) -> list[int]:
+    """Per target (suite unit 0, 1): the index of the task location it sits on."""
+    return [int(np.argmin(np.linalg.norm(snapshot.task_locations - snapshot.units[k, :2], axis=1)))
+            for k in range(2)]
+
+
+def threat_field(units: situation.Units, defends: Mapping[str, int]):
+    """The planner's threat field (``planner.hut.ThreatField``) over ``units``: ``defends`` maps
+    a place to the index (in ``units``) of the SAM site it can destroy."""
+    def field_at(points, removed: Iterable[str]) -> np.ndarray:
+        keep = np.ones(len(units), bool)
+        for place in removed:
+            keep[defends[place]] = False
+        return situation.combined_threat(np.asarray(points, float), units.subset(keep))
+    return field_at
+
+
+def build_world(snapshot: MissionSnapshot, packages: int = 1, spacing: float = 20_000.0) -> HUTWorld:
+    """The planner's world of a mission snapshot (see the module docstring).
+
+    Args:
+        snapshot: The mission state.
+        packages: Copies of the team and its scenario side by side (for planner benchmarks of
+            larger teams: 10 aircraft are 2 packages, 20 are 4), sharing one base; package p
+            is shifted by ``(p - (packages - 1) / 2) * spacing`` across the enemy direction
+            and named as the planner names larger teams (``MAV2``, ``UAVz3``, ``TL5``, ``CT3``,
+            ...). More than one package needs the start of a mission (time 0).
+        spacing: Distance between packages, m.
+
+    Returns:
+        The world; plan times count from ``snapshot.time``.
+
+    Raises:
+        ValueError: ``packages`` below 1, or above 1 for a state in the middle of a mission.
+    """
+    if int(packages) != packages or packages < 1:
+        raise ValueError(f"packages must be an integer >= 1, got {packages!r}")
+    if packages > 1 and snapshot.time != 0.0:
+        raise ValueError("only the start of a mission (time 0) can be tiled into packages")
+    units, rows = threat_units(snapshot.units)
+    station_xy = snapshot.station_xy if snapshot.station_xy is not None else stations(snapshot.task_locations, units)
+    centre = np.mean(snapshot.task_locations, axis=0)
+    across = np.array([-centre[1], centre[0]]) / max(float(np.linalg.norm(centre)), 1e-9)
+    places = [Place(BASE, 0.0, 0.0)]
+    aircraft, targets, far = [], [], []
+    all_units, defends = [], {}
+    lying = target_locations(snapshot)
+    for package in range(packages):
+        shift = (package - (packages - 1) / 2.0) * spacing * across
+        tl_names = [f"TL{4 * package + k + 1}" for k in range(len(snapshot.task_locations))]
+        offset = sum(len(u) for u in all_units)
+        all_units.append(situation.Units(units.xy + shift, units.radar_range, units.kill_radius,
+                                         units.no_escape_radius))
+        for area, place in enumerate(tl_names):
+            if 2 + area in rows:
+                defends[place] = offset + rows.index(2 + area)
+            xy = station_xy[area] + shift
+            places.append(Place(place, float(xy[0]), float(xy[1]), area=f"A{4 * package + area + 1}",
+                                searched=place in snapshot.progress.searched, defended=place in defends))
+        for i, (base_name, kind, formation) in enumerate(TEAM):
+            name = _package_name(base_name, package)
+            row = snapshot.aircraft[i]
+            returned = name in snapshot.progress.returned
+            position = BASE if returned else snapshot.at.get(name)
+            if position is None:
+                position = _near(row[:2] + shift, places)
+            if position is None:
+                position = f"At_{name}"
+                far.append(Place(position, float(row[_X] + shift[0]), float(row[_Y] + shift[1])))
+            aircraft.append(AircraftSpec(
+                name, kind, position, speed=float(min(TRANSIT_SPEED, snapshot.speed_max[i])),
+                missiles=int(row[_MISSILES]), formation=None if formation is None else _package_name(formation, package),
+                lost=bool(row[_ALIVE] < 0.5), comm_ok=snapshot.comm[i], airborne=not returned))
+        for k, tl in enumerate(lying):
+            target = f"CT{2 * package + k + 1}"
+            needed = mission_suite.HITS_TO_DESTROY[mission_suite.TARGET] - int(snapshot.units[k, _HITS])
+            targets.append(TargetSpec(target, tl_names[tl], missiles_needed=max(needed, 1),
+                                      identified=target in snapshot.progress.identified,
+                                      destroyed=bool(snapshot.units[k, _UNIT_ALIVE] < 0.5),
+                                      assessed=target in snapshot.progress.assessed))
+    places += far
+    field_units = situation.Units(np.concatenate([u.xy for u in all_units]),
+                                  np.concatenate([u.radar_range for u in all_units]),
+                                  np.concatenate([u.kill_radius for u in all_units]),
+                                  np.concatenate([u.no_escape_radius for u in all_units]))
+    tables = build_tables(places, threat_field(field_units, defends), tuple(defends))
+    return HUTWorld(tuple(places), tuple(targets), tuple(aircraft), tables, time=snapshot.time,
+                    planned=snapshot.progress.planned, name=f"hut-{len(aircraft)}")
+
+
+def _package_name(name: str, package: int) -> str:
+    """``MAV`` -> ``MAV2``; ``UAVzd1`` -> ``UAVzd3``; ``Formation2`` -> ``Formation4`` in package 1."""
+    if package == 0:
+        return name
+    if name == "MAV":
+        return f"MAV{package + 1}"
+    stem = name.rstrip("0123456789")
+    return f"{stem}{int(name[len(stem):]) + 2 * package}"
+
+
+def _near(xy: np.ndarray, places: list[Place]) -> str | None:
+    """The first place within ``AT_PLACE`` of ``xy``, if any."""
+    for place in places:
+        if math.hypot(xy[0] - place.x, xy[1] - place.y) < AT_PLACE:
+            return place.name
+    return None
