@@ -1,5 +1,9 @@
 """The ``hut`` command line.
 
+    hut mission [--seed S] [--events FILE | --random-events] [--router astar] [--follower cacer]
+                [--record FILE.html] [--out DIR] [--json]
+                                                plan, fly and replan one HUT mission
+    hut experiment mission --seeds N            the planned mission against the heuristic
     hut demo [--plot FILE.png] [--json FILE]   fly the three airframes, report and plot
     hut fly AIRFRAME [--roll DEG] [--speed MPS] [--altitude M] [--schedule FILE] --duration S
                                                 fly under the autopilot, step-response figures
@@ -175,12 +179,30 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _experiment(args: argparse.Namespace) -> int:
+    out = args.out or f"out/{args.name}"
+    if args.name == "mission":
+        from hut_mj.mission import experiment
+        from hut_mj.mission.executor import MissionConfig
+
+        config = MissionConfig(router=args.router, follower=args.follower)
+        seed = experiment.MISSION_SEED if args.seed is None else args.seed
+        try:
+            missions = 50 if args.seeds is None else int(args.seeds)
+        except ValueError:
+            raise ValueError(f"--seeds {args.seeds!r}: hut experiment mission takes a number of missions, "
+                             "e.g. --seeds 50") from None
+        result = experiment.run(seeds=missions, seed=seed, config=config, out_dir=out,
+                                progress=not args.json)
+        print(json.dumps({k: v for k, v in result.items() if k != "per_mission"}, indent=2) if args.json
+              else experiment.format_result(result))
+        if not args.json:
+            print(f"plot and JSON written to {out}/")
+        return 0
     from rl import experiments
 
-    out = args.out or f"out/{args.name}"
     kwargs = dict(out_dir=out, progress=not args.json)
     if args.name == "learning-curves":
-        kwargs.update(seeds=tuple(int(s) for s in args.seeds.split(",")), runs_dir=args.runs_dir)
+        kwargs.update(seeds=tuple(int(s) for s in (args.seeds or "0,1,2").split(",")), runs_dir=args.runs_dir)
         if args.episodes is not None:
             kwargs["episodes"] = args.episodes
     elif args.episodes is not None:
@@ -196,11 +218,74 @@ def _experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def _mission(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from hut_mj.mission.executor import MissionConfig
+    from hut_mj.mission.report import Recorder, summary_table, write_mission_outputs
+    from hut_mj.mission.run import check_config, fly
+    from hut_mj.suite.events import load_events
+
+    # every input checked before anything flies
+    if args.events and args.random_events:
+        raise ValueError("give --events FILE or --random-events, not both")
+    if args.events and not Path(args.events).is_file():
+        raise ValueError(f"--events {args.events}: no such file (give a .json or .toml events file)")
+    events = load_events(args.events) if args.events else ()
+    config = check_config(MissionConfig(router=args.router, follower=args.follower,
+                                        replan_nodes=args.replan_nodes))
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out} is a file; give a directory for the mission's outputs")
+    if args.record:
+        record = Path(args.record)
+        if record.suffix != ".html":
+            raise ValueError(f"--record {record}: give a .html file")
+        if record.is_dir() or not record.parent.is_dir():
+            raise ValueError(f"--record {record}: its directory {record.parent} does not exist")
+    recorder = Recorder(live=False) if args.record else None
+    try:
+        result = fly(args.seed, config, events=events, random_events=args.random_events,
+                     progress=not (args.json or args.no_progress), on_decision=recorder)
+        if recorder is not None:
+            recorder.save(args.record)
+    finally:
+        if recorder is not None:
+            recorder.close()
+    paths = write_mission_outputs(result, out, svg=not args.no_svg)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        print(summary_table(result))
+        print(f"\noutputs in {out}/: " + ", ".join(sorted(p.name for p in paths.values() if p.parent == out
+                                                         and not p.name.startswith("plan"))) + ", plan<k>_*")
+        if args.record:
+            print(f"recording written to {args.record}")
+    return 0
+
+
 def _build_plugin(args: argparse.Namespace) -> int:
     from hut_mj.aero import build
 
     print(build.build(force=args.force))
     return 0
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {value}")
+    return value
+
+
+def _positive(text: str) -> int:
+    value = _count(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
+    return value
 
 
 def parser() -> argparse.ArgumentParser:
@@ -285,16 +370,35 @@ def parser() -> argparse.ArgumentParser:
     train.set_defaults(run=_train)
 
     exp = sub.add_parser("experiment", help="the paper's learning experiments (PNG + JSON)")
-    exp.add_argument("name", choices=["learning-curves", "followers", "pathplan"])
+    exp.add_argument("name", choices=["learning-curves", "followers", "pathplan", "mission"])
     exp.add_argument("--episodes", type=int,
                      help="evaluation episodes (followers: per condition, default 10; pathplan: "
                           "default 200) or training episodes (learning-curves)")
     exp.add_argument("--seed", type=int, help="first evaluation seed")
-    exp.add_argument("--seeds", default="0,1,2", help="training seeds (learning-curves)")
+    exp.add_argument("--seeds", default=None,
+                     help="learning-curves: training seeds (default 0,1,2); mission: missions per condition "
+                          "(default 50)")
+    exp.add_argument("--router", default="astar", help="mission: path planner (astar, d3qn, straight)")
+    exp.add_argument("--follower", default="cacer", help="mission: escorts' flocking follower")
     exp.add_argument("--runs-dir", default="runs", help="where learning-curves keeps its runs")
     exp.add_argument("--out", metavar="DIR", help="output directory (default out/NAME)")
     exp.add_argument("--json", action="store_true", help="print the figures as JSON")
     exp.set_defaults(run=_experiment)
+
+    mission = sub.add_parser("mission", help="plan, fly and replan one HUT mission on the physics")
+    mission.add_argument("--seed", type=_count, default=0, help="scenario seed (default 0)")
+    mission.add_argument("--events", metavar="FILE", help="emergent events (.json or .toml; see docs/mission.md)")
+    mission.add_argument("--random-events", action="store_true", help="the scenario's seeded random events")
+    mission.add_argument("--router", default="astar", help="path planner of the flights: astar, d3qn, straight")
+    mission.add_argument("--follower", default="cacer",
+                         help="escorts' flocking follower: cacer, ddpg, mpc, greedy, imitation, FILE.pt")
+    mission.add_argument("--replan-nodes", type=_positive, default=20_000, help="node bound of a replan")
+    mission.add_argument("--record", metavar="FILE.html", help="write an animated meshcat HTML file")
+    mission.add_argument("--out", default="mission_out", metavar="DIR", help="output directory")
+    mission.add_argument("--json", action="store_true", help="print the result (with the log) as JSON")
+    mission.add_argument("--no-svg", action="store_true", help="do not run Graphviz for the plan trees")
+    mission.add_argument("--no-progress", action="store_true", help="no progress bar")
+    mission.set_defaults(run=_mission)
 
     build = sub.add_parser("build-plugin", help="build the hut.aero MuJoCo plugin")
     build.add_argument("--force", action="store_true", help="rebuild even if cached")

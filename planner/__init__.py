@@ -1,7 +1,7 @@
 """The HATP-style HTN task planner, the interdependence analysis of coactive design, the HUT
-domain, social rules, plan rendering and the mixed-initiative arbiter.
+domain, social rules and plan rendering.
 
-The explainable planner (issue 6):
+The explainable planner:
 
 * :mod:`planner.lang` - the domain language (entities with static/dynamic, atomic/set
   attributes; methods with goals, preconditions and ordered subtasks; actions with
@@ -12,10 +12,13 @@ The explainable planner (issue 6):
 * :mod:`planner.social` - social rules as weighted, pluggable penalties;
 * :mod:`planner.replan` - replanning from a changed state keeping what was done;
 * :mod:`planner.ia` - the interdependence-analysis table (coactive design);
-* :mod:`planner.hut` - the paper's human-UAVs teamwork mission;
+* :mod:`planner.hut` - the paper's human-UAVs teamwork mission (a package: world data, IA
+  table, costs, bounds, domain, problem, events), planned on worlds the simulator builds;
 * :mod:`planner.render` - DOT/SVG plan trees, Gantt action streams, text and JSON;
-* :mod:`planner.gtpyhop_bridge`, :mod:`planner.bench` - the GTPyhop reference and benchmark;
-* :mod:`planner.cli` - ``hut plan`` and ``hut bench planner``.
+* :mod:`planner.gtpyhop_bridge`, :mod:`planner.bench` - the GTPyhop reference and benchmark.
+
+The planner imports nothing of the simulator: ``hut plan`` and ``hut bench planner`` live in
+``hut_mj.mission.plan_cli``, which builds the problems from the mission suite.
 """
 
 from planner.errors import (

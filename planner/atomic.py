@@ -33,8 +33,11 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.stem}.", suffix=target.suffix)
     os.close(handle)
     temporary_path = Path(temporary)
+    umask = os.umask(0)
+    os.umask(umask)
     try:
         yield temporary_path
+        os.chmod(temporary_path, 0o666 & ~umask)  # mkstemp makes 0600; outputs are for everyone to read
         os.replace(temporary_path, target)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):

@@ -1,2 +1,12 @@
-"""The mission line (application layer): the planner's HUT problem built from the mission
-suite's world (``world``), and ``hut plan`` / ``hut bench planner`` on it (``plan_cli``)."""
+"""The mission line (application layer): the paper's HUT mission planned, flown on the physics
+and replanned on what happens.
+
+* ``world`` - the planner's HUT problem built from a mission-suite state (one world, one
+  threat model);
+* ``steer`` - routing (A*, D3QN, straight), loiter and formation flight as setpoints;
+* ``executor`` - one mission's plan run in the simulation: monitoring, replanning, the log;
+* ``run`` - missions flown on one environment or a batch, their outcomes; the heuristic baseline;
+* ``report`` - summary, plan trees, Gantt (planned against executed), map, meshcat recording;
+* ``experiment`` - ``hut experiment mission``;
+* ``plan_cli`` - ``hut plan`` and ``hut bench planner``.
+"""

@@ -61,14 +61,15 @@ class Progress:
         identified: Targets identified (``"CT1"``, ...).
         assessed: Targets assessed.
         planned: Whether the operator approved a plan already.
-        returned: Aircraft that have flown home (their mission is over).
+
+    An aircraft that has flown home is still airborne (the suite models no landing), so a
+    replan may send it out again.
     """
 
     searched: frozenset[str] = frozenset()
     identified: frozenset[str] = frozenset()
     assessed: frozenset[str] = frozenset()
     planned: bool = False
-    returned: frozenset[str] = frozenset()
 
 
 def threat_units(units_obs: np.ndarray) -> tuple[situation.Units, list[int]]:
@@ -242,8 +243,7 @@ def build_world(snapshot: MissionSnapshot, packages: int = 1, spacing: float = 2
         for i, (base_name, kind, formation) in enumerate(TEAM):
             name = _package_name(base_name, package)
             row = snapshot.aircraft[i]
-            returned = name in snapshot.progress.returned
-            position = BASE if returned else snapshot.at.get(name)
+            position = snapshot.at.get(name)
             if position is None:
                 position = _near(row[:2] + shift, places)
             if position is None:
@@ -252,7 +252,7 @@ def build_world(snapshot: MissionSnapshot, packages: int = 1, spacing: float = 2
             aircraft.append(AircraftSpec(
                 name, kind, position, speed=float(min(TRANSIT_SPEED, snapshot.speed_max[i])),
                 missiles=int(row[_MISSILES]), formation=None if formation is None else _package_name(formation, package),
-                lost=bool(row[_ALIVE] < 0.5), comm_ok=snapshot.comm[i], airborne=not returned))
+                lost=bool(row[_ALIVE] < 0.5), comm_ok=snapshot.comm[i]))
         for k, tl in enumerate(lying):
             target = f"CT{2 * package + k + 1}"
             needed = mission_suite.HITS_TO_DESTROY[mission_suite.TARGET] - int(snapshot.units[k, _HITS])

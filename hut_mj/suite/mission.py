@@ -42,9 +42,11 @@ the order given). What each does:
   end of the episode with discount 0 for the MAV). A loss of an aircraft already lost does
   nothing.
 
-Random events ([design], ``random_events=True``). After the scenario's draws, each copy's
-random state draws, every episode, the same 14 numbers in this order (so the count of draws
-does not depend on their values):
+Random events ([design], ``random_events=True``). After the scenario's draws, each copy draws,
+every episode, the same 14 numbers in this order (so the count of draws does not depend on
+their values) from an events generator of its own, seeded from a copy of the copy's random
+state: the copy's own stream (hits, shoot-downs, later episodes) is the one it has without
+events, so a mission with and without random events differs only by the events:
 
 1. pop-up SAM: u, area, distance, radar range, time. With probability 0.5 (u < 0.5), a SAM
    pops up at ``distance`` ~ U(1, 3) km from task location ``area`` (uniform over the 4)
@@ -57,11 +59,11 @@ does not depend on their values):
    U(0.6, 0.8) and it loses no weapon, otherwise its speed is kept and it loses one missile
    (nothing to lose for a UAV_Z, which is still marked damaged).
 
-The drawn events join the fixed ``events`` (same timing rules). With ``random_events=False``
-nothing is drawn, so each seed's scenario and random stream are those of the suite without
-events.
+The drawn events join the fixed ``events`` (same timing rules). Either way each seed's
+scenario and random stream are those of the suite without events.
 
-Task: ``hut``. This is the world the planner and the arbiter drive.
+Task: ``hut``. This is the world the planner plans (``hut_mj.mission.world``) and the mission
+runtime flies (``hut_mj.mission``).
 """
 
 from __future__ import annotations
@@ -168,6 +170,14 @@ def units_from_observation(units_obs, alive_only: bool = True,
     return situation.Units(array[:, :2], radar,
                            np.where(sam, threats.SAM_KILL_FRACTION * radar, 0.0),
                            np.where(sam, threats.SAM_NO_ESCAPE_FRACTION * radar, 0.0))
+
+
+def _events_random(random: np.random.RandomState) -> np.random.RandomState:
+    """The events generator of an episode: seeded by a draw from a copy of ``random``, so
+    ``random`` itself is left where it was (and the events are not its next draws)."""
+    clone = np.random.RandomState()
+    clone.set_state(random.get_state())
+    return np.random.RandomState(clone.randint(2 ** 31 - 1))
 
 
 class Mission(TaskCore):
@@ -328,7 +338,7 @@ class Mission(TaskCore):
             self.damaged[copy] = False
             self.link[copy] = True
             # events: the fixed ones, then (after every scenario draw) this copy's own
-            drawn = self._draw_events(random, locations) if self.random_events else ()
+            drawn = self._draw_events(_events_random(random), locations) if self.random_events else ()
             schedule = tuple(sorted(self.events + drawn, key=lambda e: e.time))
             popups = [i for i, e in enumerate(schedule) if isinstance(e, PopUpSAM)]
             self._schedule[copy] = schedule

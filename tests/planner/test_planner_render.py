@@ -121,3 +121,12 @@ def test_atomic_path_leaves_the_old_file_on_failure(tmp_path):
             raise RuntimeError("boom")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["out.txt"]
+
+
+def test_atomic_outputs_have_normal_permissions(tmp_path):
+    import os
+
+    umask = os.umask(0)
+    os.umask(umask)
+    path = atomic_write_text(tmp_path / "summary.txt", "x")
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask

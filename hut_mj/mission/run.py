@@ -1,0 +1,452 @@
+"""Fly missions: the executor's orders turned into setpoints, on one dm_control environment or on
+``BatchedEnv`` copies, and the outcome of each.
+
+``fly(seed, ...)`` flies one mission on ``hut_mj.suite.load("mission", "hut")``; ``fly_batch(
+seeds, ...)`` flies one mission per seed as the copies of one ``BatchedEnv``. Each copy has its
+own :class:`~hut_mj.mission.executor.MissionRun` and its own steering (router, loiter,
+formation follower), called for that copy alone, so a copy of the batch gives exactly the
+mission the single environment gives for its seed (``tests/test_mission.py``).
+
+Every aircraft flies at its own fixed altitude (the suite's ``BASE_ALTITUDE``: collision-free,
+as the paper's followers are) and at the transit speed, capped by damage.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from hut_mj import suite
+from hut_mj.mission.executor import AIRFRAMES, ARRIVAL_RADIUS, NAMES, MissionConfig, MissionRun, Order
+from hut_mj.mission.steer import (
+    ROUTERS,
+    Formation,
+    FormationRequest,
+    Kinematics,
+    Loiter,
+    LoiterRequest,
+    Router,
+    RouteRequest,
+    follower_names,
+)
+from hut_mj.mission.world import TRANSIT_SPEED
+from hut_mj.suite import events as suite_events
+from hut_mj.suite import mission as mission_suite
+from hut_mj.suite.batched import BatchedEnv
+
+_ALIVE, _MISSILES = 6, 7
+_MAX_SPEED = 1
+
+
+def check_config(config: MissionConfig) -> MissionConfig:
+    """``config`` with its router and follower checked before anything flies.
+
+    Raises:
+        ValueError: an unknown router or follower (the message lists the valid ones).
+    """
+    if config.router not in ROUTERS:
+        raise ValueError(f"unknown router {config.router!r}; choose one of {', '.join(ROUTERS)}")
+    names = follower_names()
+    if config.follower not in names and not config.follower.endswith(".pt"):
+        raise ValueError(f"unknown follower {config.follower!r}; choose one of {', '.join(names)} "
+                         "or a CACER/DDPG checkpoint (*.pt)")
+    for name in ("plan_nodes", "replan_nodes"):
+        value = getattr(config, name)
+        if not isinstance(value, int) or value < 1:
+            raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    return config
+
+
+class Steering:
+    """One copy's steering: the orders of a decision into setpoints (roll, speed, altitude,
+    fire) of the mission suite's action.
+
+    Args:
+        config: The router and follower to use.
+    """
+
+    def __init__(self, config: MissionConfig):
+        self.router = Router(config.router)
+        self.loiter = Loiter()
+        self.formation = Formation(config.follower)
+
+    def action(self, orders: Sequence[Order], observation) -> np.ndarray:
+        """The (20,) mission action of one copy's orders.
+
+        Args:
+            orders: One order per aircraft (``MissionRun.step``).
+            observation: The copy's observation the orders were given on.
+
+        Returns:
+            Per aircraft (roll rad, speed m/s, altitude m, fire).
+        """
+        aircraft = np.asarray(observation["aircraft"], float)
+        status = observation.get("status")
+        cap = (np.asarray(status, float)[:, _MAX_SPEED] if status is not None
+               else np.full(len(NAMES), np.inf))
+        units = mission_suite.units_from_observation(observation["units"])
+        roll = np.zeros(len(NAMES))
+        speed = np.minimum(TRANSIT_SPEED, cap)
+        kinematics = [Kinematics.from_row(row) for row in aircraft]
+        routes, loiters, follows = [], [], []
+        for i, order in enumerate(orders):
+            if order.mode == "route":
+                wanted = None if cap[i] >= self.router.speed else float(cap[i])
+                routes.append((i, RouteRequest(order.key, kinematics[i], order.start, order.point, units,
+                                               AIRFRAMES[i], wanted)))
+            elif order.mode == "loiter":
+                loiters.append((i, LoiterRequest(kinematics[i], order.point, speed=float(speed[i]),
+                                                 airframe=AIRFRAMES[i])))
+            elif order.mode == "follow":
+                follows.append((i, order))
+        for calls, steer in ((routes, self.router), (loiters, self.loiter)):
+            if calls:
+                out = steer([request for _, request in calls])
+                for (i, _), r, s in zip(calls, out.roll, out.speed):
+                    roll[i], speed[i] = r, s
+        if follows:
+            requests = [FormationRequest(order.key, kinematics[order.leader], kinematics[i], float(roll[order.leader]),
+                                         AIRFRAMES[i]) for i, order in follows]
+            out = self.formation(requests)
+            for (i, _), r, s in zip(follows, out.roll, out.speed):
+                roll[i], speed[i] = r, min(s, cap[i])
+        fire = [order.fire for order in orders]
+        altitude = mission_suite.BASE_ALTITUDE
+        return np.array([[roll[i], speed[i], altitude[i], fire[i]] for i in range(len(NAMES))]).reshape(-1)
+
+
+def neutral_action() -> np.ndarray:
+    """Wings level at the transit speed, no fire (for copies whose mission is over)."""
+    return np.array([[0.0, TRANSIT_SPEED, a, -1] for a in mission_suite.BASE_ALTITUDE], float).reshape(-1)
+
+
+@dataclass
+class MissionResult:
+    """The outcome of one mission.
+
+    Attributes:
+        seed: The scenario seed.
+        events: The events of the mission (as ``hut_mj.suite.events.events_to_dicts``).
+        success: Both critical targets destroyed and the MAV alive.
+        end: ``success``, ``MAV lost``, ``all lost``, ``time limit``, ``no plan`` (the team
+            flew home: nothing more could be planned) or ``stopped`` (``fly(..., until=...)``).
+        mission_time: Mission time when it ended, s.
+        missiles_fired: Missiles the team fired.
+        lost: Aircraft lost.
+        zone_entries: Per aircraft, radar-zone and SAM-zone entries.
+        targets_destroyed: Critical targets destroyed.
+        replans: Replans made.
+        planning_seconds: Wall-clock time of the first plan.
+        replan_seconds: Wall-clock time of each replan.
+        run: The executor (log, plans, actions as they ran); ``None`` for the heuristic.
+        tracks: (T + 1, 5, 3) x, y, altitude of every aircraft at every decision.
+        alive: (T + 1, 5) whether each aircraft was alive.
+    """
+
+    seed: int
+    events: list[dict[str, Any]]
+    success: bool
+    end: str
+    mission_time: float
+    missiles_fired: int
+    lost: list[str]
+    zone_entries: dict[str, dict[str, int]]
+    targets_destroyed: int
+    replans: int
+    planning_seconds: float
+    replan_seconds: list[float]
+    run: MissionRun | None = field(repr=False)
+    tracks: np.ndarray = field(repr=False)
+    alive: np.ndarray = field(repr=False)
+    units: np.ndarray = field(repr=False)
+    task_locations: np.ndarray = field(repr=False)
+
+    def to_dict(self, log: bool = True) -> dict[str, Any]:
+        """JSON-ready figures (and the message log)."""
+        out = {
+            "seed": self.seed, "success": self.success, "end": self.end, "mission_time": self.mission_time,
+            "missiles_fired": self.missiles_fired, "lost": self.lost, "zone_entries": self.zone_entries,
+            "targets_destroyed": self.targets_destroyed, "replans": self.replans,
+            "planning_seconds": self.planning_seconds, "replan_seconds": self.replan_seconds,
+            "events": self.events,
+        }
+        if self.run is None:
+            return out
+        out["plans"] = [{"time": p.time, "trigger": p.trigger, "seconds": p.seconds, "error": p.error,
+                         "nodes": None if p.result is None else p.result.stats.nodes_expanded,
+                         "optimal": None if p.result is None else p.result.optimal,
+                         "makespan": None if p.plan is None else p.plan.makespan,
+                         "cost": None if p.plan is None else p.plan.cost.total} for p in self.run.plans]
+        if log:
+            out["log"] = [m.to_dict() for m in self.run.log]
+        return out
+
+
+def _outcome(run: MissionRun | None, first, last, time: float, terminal: bool, seed: int, schedule,
+             tracks: list[np.ndarray], alive: list[np.ndarray], fired: int | None = None,
+             stopped: bool = False) -> MissionResult:
+    """The result of a mission (``run`` None: flown by the scripted heuristic, which fired
+    ``fired`` missiles)."""
+    if run is not None:
+        run.finish(last, time)
+    aircraft, units = np.asarray(last["aircraft"]), np.asarray(last["units"])
+    targets_down = int(np.sum(units[:2, 3] < 0.5))
+    mav_alive = aircraft[0, _ALIVE] > 0.5
+    success = targets_down == 2 and mav_alive
+    if success:
+        end = "success"
+    elif not mav_alive:
+        end = "MAV lost"
+    elif terminal and not (aircraft[:, _ALIVE] > 0.5).any():
+        end = "all lost"
+    elif run is not None and run.no_plan:
+        end = "no plan"
+    elif stopped:
+        end = "stopped"
+    else:
+        end = "time limit"
+    counters = np.asarray(last["counters"])
+    result = MissionResult(
+        seed=seed, events=suite_events.events_to_dicts(schedule), success=bool(success), end=end,
+        mission_time=float(time), missiles_fired=run.fired if run is not None else int(fired),
+        lost=[n for i, n in enumerate(NAMES) if aircraft[i, _ALIVE] < 0.5],
+        zone_entries={n: {"radar": int(counters[i, 0]), "sam": int(counters[i, 1])} for i, n in enumerate(NAMES)},
+        targets_destroyed=targets_down, replans=len(run.replans) if run is not None else 0,
+        planning_seconds=run.plans[0].seconds if run is not None and run.plans else 0.0,
+        replan_seconds=[p.seconds for p in run.replans] if run is not None else [], run=run,
+        tracks=np.array(tracks), alive=np.array(alive), units=units.copy(),
+        task_locations=np.asarray(first["task_locations"]).copy())
+    if run is not None:
+        run.log.append(_outcome_message(result))
+    return result
+
+
+def _outcome_message(result: MissionResult):
+    from hut_mj.mission.executor import Message
+
+    text = (f"mission {'accomplished' if result.success else 'failed (' + result.end + ')'} at "
+            f"{result.mission_time:.0f} s: {result.targets_destroyed}/2 targets, {result.missiles_fired} missiles, "
+            f"{len(result.lost)} aircraft lost, {result.replans} replans")
+    return Message(result.mission_time, "team", "outcome", text, {"success": result.success, "end": result.end})
+
+
+def _home(run: MissionRun, observation) -> bool:
+    """Nothing more can be planned and every living aircraft is home."""
+    if not run.no_plan:
+        return False
+    aircraft = np.asarray(observation["aircraft"])
+    living = aircraft[:, _ALIVE] > 0.5
+    return bool(np.all(np.hypot(aircraft[living, 0], aircraft[living, 1]) <= ARRIVAL_RADIUS))
+
+
+@contextlib.contextmanager
+def _one_torch_thread() -> Iterator[None]:
+    """Run the policies' tiny batches (a few rows) on one torch thread: more threads only spin
+    (30 ms a call instead of 0.7 ms on a busy 2-core machine); the previous count is restored."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _task_kwargs(events, random_events: bool) -> dict:
+    return {"events": list(events), "random_events": bool(random_events)}
+
+
+def fly(seed: int, config: MissionConfig | None = None, events: Sequence = (), random_events: bool = False,
+        progress: bool = False, on_decision: Callable[[Any, float], None] | None = None,
+        until: float | None = None) -> MissionResult:
+    """Fly one mission on the dm_control environment of ``mission/hut``.
+
+    Args:
+        seed: The scenario seed.
+        config: How to fly it (router, follower, planning bounds).
+        events: Scripted events (``hut_mj.suite.events``).
+        random_events: Also draw the scenario's random events.
+        progress: Show a progress bar over mission time.
+        on_decision: Called after every decision with the environment and the mission time
+            (e.g. to record the flight in meshcat).
+        until: Stop at this mission time (s) if the mission has not ended by then (its end is
+            then ``stopped``).
+
+    Returns:
+        The outcome.
+    """
+    config = check_config(config or MissionConfig())
+    if until is not None and not (math.isfinite(until) and until > 0):
+        raise ValueError(f"until must be a finite time > 0 s, got {until!r}")
+    with _one_torch_thread():
+        return _fly(seed, config, events, random_events, progress, on_decision, until)
+
+
+def _fly(seed, config, events, random_events, progress, on_decision, until) -> MissionResult:
+    task_kwargs = {"random": seed, **_task_kwargs(events, random_events)}
+    env = suite.load("mission", "hut", task_kwargs=task_kwargs)
+    step = env.reset()
+    first = step.observation
+    schedule = env.task.core.event_schedule(0)
+    run, steering = MissionRun(config), Steering(config)
+    time, tracks, alive = 0.0, [first["aircraft"][:, :3].copy()], [first["aircraft"][:, _ALIVE] > 0.5]
+    bar = _bar(progress, env.task.core.time_limit, f"mission {seed}")
+    if on_decision is not None:
+        on_decision(env, time)
+    terminal = stopped = False
+    while not step.last():
+        orders = run.step(step.observation, time)
+        step = env.step(steering.action(orders, step.observation))
+        time += env.task.core.decision_interval
+        tracks.append(step.observation["aircraft"][:, :3].copy())
+        alive.append(step.observation["aircraft"][:, _ALIVE] > 0.5)
+        if on_decision is not None:
+            on_decision(env, time)
+        if bar is not None:
+            bar.update(1)
+        terminal = step.last() and step.discount == 0.0
+        if _home(run, step.observation):
+            break
+        if until is not None and time >= until and not step.last():
+            stopped = True
+            break
+    if bar is not None:
+        bar.close()
+    return _outcome(run, first, step.observation, time, terminal, seed, schedule, tracks, alive, stopped=stopped)
+
+
+def fly_batch(seeds: Sequence[int], config: MissionConfig | None = None, events: Sequence = (),
+              random_events: bool = False, progress: bool = False, nthread: int = 0) -> list[MissionResult]:
+    """Fly one mission per seed as the copies of one ``BatchedEnv``.
+
+    Args:
+        seeds: Scenario seeds (one copy each).
+        config, events, random_events, progress: As for :func:`fly`.
+        nthread: MuJoCo batch threads (0: all cores).
+
+    Returns:
+        The outcomes, in seed order; copy i's equals ``fly(seeds[i], ...)``.
+    """
+    config = check_config(config or MissionConfig())
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise ValueError("fly_batch needs at least one seed")
+    with _one_torch_thread():
+        return _fly_batch(seeds, config, events, random_events, progress, nthread)
+
+
+def _fly_batch(seeds, config, events, random_events, progress, nthread) -> list[MissionResult]:
+    n = len(seeds)
+    env = BatchedEnv("mission", "hut", n, seeds=seeds, task_kwargs=_task_kwargs(events, random_events),
+                     nthread=nthread)
+    step = env.reset()
+    observation = step.observation
+    first = [{k: v[c].copy() for k, v in observation.items()} for c in range(n)]
+    schedules = [env.core.event_schedule(c) for c in range(n)]
+    runs = [MissionRun(config, copy=c) for c in range(n)]
+    steering = [Steering(config) for _ in range(n)]
+    tracks = [[first[c]["aircraft"][:, :3].copy()] for c in range(n)]
+    alive = [[first[c]["aircraft"][:, _ALIVE] > 0.5] for c in range(n)]
+    results: list[MissionResult | None] = [None] * n
+    time = 0.0
+    bar = _bar(progress, env.core.time_limit, f"{n} missions")
+    while any(r is None for r in results):
+        actions = np.tile(neutral_action(), (n, 1))
+        for c in range(n):
+            if results[c] is None:
+                mine = {k: v[c] for k, v in observation.items()}
+                actions[c] = steering[c].action(runs[c].step(mine, time), mine)
+        step = env.step(actions)
+        time += env.core.decision_interval
+        last = step.last()
+        for c in range(n):
+            if results[c] is not None:
+                continue
+            final = step.final_observation if last[c] else step.observation
+            mine = {k: v[c] for k, v in final.items()}
+            tracks[c].append(mine["aircraft"][:, :3].copy())
+            alive[c].append(mine["aircraft"][:, _ALIVE] > 0.5)
+            if last[c] or _home(runs[c], mine):
+                results[c] = _outcome(runs[c], first[c], mine, time, bool(last[c] and step.discount[c] == 0.0),
+                                      seeds[c], schedules[c], tracks[c], alive[c])
+        observation = step.observation
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(done=sum(r is not None for r in results))
+    if bar is not None:
+        bar.close()
+    return results
+
+
+def _bar(progress: bool, total: float, desc: str):
+    if not progress:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=int(math.ceil(total)), desc=desc, unit="s", leave=False)
+
+
+def fly_heuristic_batch(seeds: Sequence[int], events: Sequence = (), random_events: bool = False,
+                        progress: bool = False, nthread: int = 0) -> list[MissionResult]:
+    """The scripted baseline on the same missions: the suite's ``heuristic`` policy (aircraft j
+    flies to task location j mod 4 at 500 m and fires at a living target within 2.5 km), no
+    plan, no replanning.
+
+    Args:
+        seeds, events, random_events, progress, nthread: As for :func:`fly_batch`.
+
+    Returns:
+        The outcomes, in seed order (``run`` is None).
+    """
+    from hut_mj.suite import policies
+
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise ValueError("fly_heuristic_batch needs at least one seed")
+    n = len(seeds)
+    env = BatchedEnv("mission", "hut", n, seeds=seeds, task_kwargs=_task_kwargs(events, random_events),
+                     nthread=nthread)
+    policy = policies.make("heuristic", "mission", env.action_spec())
+    step = env.reset()
+    observation = step.observation
+    first = [{k: v[c].copy() for k, v in observation.items()} for c in range(n)]
+    schedules = [env.core.event_schedule(c) for c in range(n)]
+    tracks = [[first[c]["aircraft"][:, :3].copy()] for c in range(n)]
+    alive = [[first[c]["aircraft"][:, _ALIVE] > 0.5] for c in range(n)]
+    fired = [0] * n
+    results: list[MissionResult | None] = [None] * n
+    time = 0.0
+    bar = _bar(progress, env.core.time_limit, f"{n} heuristic missions")
+    while any(r is None for r in results):
+        actions = np.tile(neutral_action(), (n, 1))
+        for c in range(n):
+            if results[c] is None:
+                mine = {k: v[c] for k, v in observation.items()}
+                actions[c] = policy(mine)
+                shots = np.rint(actions[c].reshape(-1, 4)[:, 3]) >= 0
+                fired[c] += int(np.sum(shots & (mine["aircraft"][:, _MISSILES] > 0) & (mine["aircraft"][:, _ALIVE] > 0.5)))
+        step = env.step(actions)
+        time += env.core.decision_interval
+        last = step.last()
+        for c in range(n):
+            if results[c] is not None:
+                continue
+            final = step.final_observation if last[c] else step.observation
+            mine = {k: v[c] for k, v in final.items()}
+            tracks[c].append(mine["aircraft"][:, :3].copy())
+            alive[c].append(mine["aircraft"][:, _ALIVE] > 0.5)
+            if last[c]:
+                results[c] = _outcome(None, first[c], mine, time, bool(step.discount[c] == 0.0), seeds[c],
+                                      schedules[c], tracks[c], alive[c], fired=fired[c])
+        observation = step.observation
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    return results
