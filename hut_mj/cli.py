@@ -257,8 +257,8 @@ def _mission(args: argparse.Namespace) -> int:
         print(json.dumps(result.to_dict(), indent=2))
     else:
         print(summary_table(result))
-        print(f"\noutputs in {out}/: " + ", ".join(sorted(p.name for p in paths.values() if p.parent == out
-                                                         and not p.name.startswith("plan"))) + ", plan<k>_*")
+        print(f"\noutputs in {out}/: " + ", ".join(sorted({p.name for p in paths.values() if p.parent == out
+                                                          and not p.name.startswith("plan")})) + ", plan<k>_*")
         if args.record:
             print(f"recording written to {args.record}")
     return 0

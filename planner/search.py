@@ -279,7 +279,7 @@ class Planner:
         agenda_bound = problem.domain.agenda_bound if self.config.lower_bounds and self.config.optimise else None
         self._agenda_bound = None if agenda_bound is None else agenda_bound[0]
         self._agenda_covers = frozenset() if agenda_bound is None else agenda_bound[1]
-        makespan_rules = [rule for rule in self.monotone if isinstance(rule, Makespan)]
+        makespan_rules = [rule for rule in self.monotone if isinstance(rule, Makespan) and rule.names is None]
         self._makespan_bound = (
             problem.domain.makespan_bound if makespan_rules and self.config.lower_bounds and self.config.optimise else None
         )
@@ -782,14 +782,11 @@ class Planner:
             previous[agent] = recent
             new_tracks[agent] = (end, count + 1, (recent + (planned,))[-history:] if history else ())
         if self.monotone:
-            makespan = 0.0
-            for track in tracks.values():
-                if track[0] > makespan:
-                    makespan = track[0]
-            context = StepContext(planned, previous, gaps, links, makespan)
+            context = StepContext(planned, previous, gaps, links)
             penalties = []
             social = node.social
             for p, rule in zip(node.penalties, self.monotone):
+                context.penalty = p
                 step = rule.step(context)
                 penalties.append(p + step)
                 social += rule.weight * step

@@ -14,7 +14,9 @@ Built-in rules (the paper's four):
 
 And one the paper's objective implies ("minimising the elapsed mission time"):
 
-* :class:`Makespan` - the time the last action ends, so that a plan values parallel work.
+* :class:`Makespan` - the time the last action ends, so that a plan values parallel work (or
+  the time the last action of given names ends: e.g. the last strike, when the mission's goal
+  is reached).
 """
 
 from __future__ import annotations
@@ -44,14 +46,16 @@ class StepContext:
         gaps: For each of its agents, the time it waited since its previous action (0 for the
             agent's first action).
         new_links: Causal links ending at the appended action.
-        makespan: End time of the partial plan's last action before this one (0 for none).
+        penalty: The raw penalty so far of the rule being asked (set by the search before each
+            rule's :meth:`SocialRule.step`): what a rule whose penalty is a running maximum
+            needs.
     """
 
     action: "PlannedAction"
     previous: dict[str, tuple["PlannedAction", ...]]
     gaps: dict[str, float]
     new_links: tuple["CausalLink", ...]
-    makespan: float = 0.0
+    penalty: float = 0.0
 
 
 class SocialRule(abc.ABC):
@@ -135,16 +139,38 @@ class WastedTime(SocialRule):
 
 
 class Makespan(SocialRule):
-    """Time at which the plan's last action ends (the elapsed mission time)."""
+    """Time at which the plan's last action ends (the elapsed mission time).
 
-    name = "makespan"
+    Args:
+        weight: Penalty per time unit.
+        names: Count only actions of these names (e.g. ``("strike",)``: the time the last
+            strike ends); ``None`` counts every action.
+        name: Rule name (default ``"makespan"``, or ``"makespan:" + names``).
+    """
+
     monotone = True
 
+    def __init__(self, weight: float, names: Sequence[str] | None = None, name: str | None = None) -> None:
+        self.names = None if names is None else frozenset(names)
+        if self.names is not None and not self.names:
+            raise DomainError("Makespan names must be None (every action) or a non-empty set of action names")
+        self.name = name or ("makespan" if self.names is None else "makespan:" + ",".join(sorted(self.names)))
+        super().__init__(weight)
+
     def step(self, context: StepContext) -> float:
-        return max(0.0, context.action.end - context.makespan)
+        if self.names is not None and context.action.name not in self.names:
+            return 0.0
+        return max(0.0, context.action.end - context.penalty)
 
     def final(self, plan: "Plan") -> float:
-        return plan.makespan
+        if self.names is None:
+            return plan.makespan
+        return max((a.end for a in plan.actions if a.name in self.names), default=0.0)
+
+    def describe(self) -> str:
+        if self.names is None:
+            return "time at which the plan's last action ends"
+        return f"time at which the plan's last {', '.join(sorted(self.names))} ends"
 
 
 class EffortBalance(SocialRule):

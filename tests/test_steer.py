@@ -206,6 +206,23 @@ def test_astar_routes_around_a_sam_that_the_straight_line_crosses():
 # ------------------------------------------------------------------------------ loiter
 
 
+def test_astar_banks_continuously_and_turns_tighter_than_pathplans_rolls():
+    """A* steers its pure-pursuit bearing with up to 30 deg of bank; a goal behind the aircraft
+    asks for the full bank (pathplan's rolls would give 15 deg)."""
+    env = BatchedEnv("mission", "hut", 1, seed=0)
+    row = env.reset().observation["aircraft"][0, 1]
+    start = row[:2].copy()
+    behind = start - 3000.0 * np.array([math.cos(row[3]), math.sin(row[3])])
+    request = steer.RouteRequest(1, steer.Kinematics.from_row(row), tuple(start), tuple(behind), _sam(
+        start + np.array([50_000.0, 0.0])))
+    roll = steer.Router("astar")([request]).roll[0]
+    assert abs(roll) == pytest.approx(math.radians(30.0))
+    discrete = steer.Router("astar", max_roll=None)([request]).roll[0]
+    assert abs(discrete) == pytest.approx(math.radians(15.0))
+    with pytest.raises(ValueError, match="max_roll .* needs the astar router"):
+        steer.Router("straight", max_roll=0.5)
+
+
 def test_default_loiter_radius_is_a_20_degree_turn():
     assert steer.loiter_radius(36.0) == pytest.approx(36.0 ** 2 / (9.81 * math.tan(
         math.radians(20))))

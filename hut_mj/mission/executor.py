@@ -23,10 +23,13 @@ observation, and:
 Behaviours of the planned actions: ``fly_to`` and ``return_to_base`` route to the place (an
 escort flying to where its scout flies follows the scout in formation); ``search`` loiters on
 station, ``search_escorted`` loiters the scout with the escort in formation; ``identify``,
-``identify_confirmed`` and ``assess`` loiter on station (the MAV confirms from where it is);
-``strike`` and ``suppress`` loiter on station firing one missile per decision at the unit
-until it falls or the plan's missiles are spent; ``plan_mission`` is the operator's approval.
-An aircraft with nothing to do loiters at its last place.
+``identify_confirmed`` and ``assess`` loiter on station; the MAV confirms an identification
+from where it is, whatever else it is doing (its operator's confirmation over the data link
+does not hold the aircraft: only the performer is occupied, see :func:`acting`);
+``strike`` orbits the point nearest its target whose orbit no SAM site threatens (closer shots
+hit more often) and fires on the orbit's near side, ``suppress`` fires from its station: one
+missile per decision at the unit until it falls or the plan's missiles are spent; ``plan_mission`` is the operator's
+approval. An aircraft with nothing to do loiters at its last place.
 
 Every step is logged as a :class:`Message` with its mission time: what each agent starts,
 finishes and fails and why, every event, plan and replan. Deterministic: the same observations
@@ -44,6 +47,7 @@ from typing import Any
 import numpy as np
 
 import hut_mj
+from hut_mj import situation
 from hut_mj.mission.world import BASE, LOITER_RADIUS, TEAM, TRANSIT_SPEED, MissionSnapshot, Progress, build_world
 from hut_mj.suite import mission as mission_suite
 from planner.errors import PlannerError
@@ -58,6 +62,10 @@ AIRFRAMES = tuple(airframe for _, airframe in hut_mj.TEAM)
 ARRIVAL_RADIUS = 400.0
 #: [design] A flight that takes longer than factor x planned + slack seconds has failed.
 OVERRUN = (2.0, 60.0)
+#: [design] A strike fires once within its orbit's closest pass to the target + this, m, or
+#: after FIRING_WAIT s from wherever it is (within missile range).
+FIRING_SLACK = 150.0
+FIRING_WAIT = 90.0
 #: Actions that put an aircraft on its place's station for their planned duration.
 _ON_STATION = {"search", "search_escorted", "identify", "identify_confirmed", "assess"}
 _FLIGHTS = {"fly_to", "return_to_base"}
@@ -150,6 +158,7 @@ class ActionRun:
         start, end: Mission times it started and ended.
         start_xy: Where its first agent was when it started.
         missiles: Missiles the plan gives it (a strike: what its target needs; a suppression 1).
+        orbit: Centre of the orbit a strike or suppression fires from (chosen when it starts).
         fired: Missiles fired so far (strike, suppress).
         reason: Why it failed or was abandoned.
     """
@@ -160,6 +169,7 @@ class ActionRun:
     deps: frozenset[int]
     missiles: int = 0
     status: str = "pending"
+    orbit: tuple[float, float] | None = None
     start: float | None = None
     end: float | None = None
     start_xy: tuple[float, float] | None = None
@@ -200,12 +210,24 @@ class PlanRecord:
         return None if self.result is None else self.result.best
 
 
+def acting(action: PlannedAction) -> tuple[str, ...]:
+    """The agents an action occupies in the simulation: all of its agents, but the supporter
+    of ``identify_confirmed`` (the MAV's operator confirms over the data link from wherever the
+    MAV is, doing whatever it does; the planner's joint action still puts the confirmation in
+    the MAV's stream)."""
+    if action.name == "identify_confirmed":
+        return (action.args[0],)
+    return action.agents
+
+
 def dependencies(plan: Plan) -> list[frozenset[int]]:
     """For every action of ``plan``, the actions that must end before it may start: the
-    previous action of each of its agents' streams, its causal links' producers, and every
-    action of a subtree ordered before one of its ancestors' (the methods' orderings)."""
+    previous action of each of its acting agents' streams (:func:`acting`), its causal links'
+    producers, and every action of a subtree ordered before one of its ancestors' (the
+    methods' orderings)."""
     deps: list[set[int]] = [set() for _ in plan.actions]
-    for stream in plan.streams().values():
+    for agent, stream in plan.streams().items():
+        stream = [a for a in stream if agent in acting(a)]
         for before, after in zip(stream, stream[1:]):
             deps[after.index].add(before.index)
     for link in plan.links:
@@ -406,7 +428,7 @@ class MissionRun:
                       plan=run.plan)
 
     def _busy(self) -> set[str]:
-        return {a for run in self.current if run.status == "running" for a in run.action.agents}
+        return {a for run in self.current if run.status == "running" for a in acting(run.action)}
 
     def _start_ready(self, obs) -> bool:
         started = False
@@ -416,7 +438,7 @@ class MissionRun:
             if run.status != "pending":
                 continue
             action = run.action
-            if busy.intersection(action.agents):
+            if busy.intersection(acting(action)):
                 continue
             if any(self.current[d].status != "done" for d in run.deps):
                 continue
@@ -427,7 +449,7 @@ class MissionRun:
                 continue  # no orders reach it; its flight home is its own lost-link procedure
             run.status, run.start = "running", self.time
             run.start_xy = (float(aircraft[rows[0], _X]), float(aircraft[rows[0], _Y]))
-            busy.update(action.agents)
+            busy.update(acting(action))
             started = True
             self._say(action.agents[0], "start", f"{action.agents[0]} starts {action.label}", action=action.label,
                       plan=run.plan, planned_start=run.planned_start, planned_end=run.planned_end)
@@ -495,7 +517,7 @@ class MissionRun:
         doing: dict[str, ActionRun] = {}
         for run in self.current:
             if run.status == "running":
-                for agent in run.action.agents:
+                for agent in acting(run.action):
                     doing[agent] = run
         orders = []
         for i, name in enumerate(NAMES):
@@ -529,19 +551,46 @@ class MissionRun:
         if action.name in _ON_STATION:  # the performer is on its station (the MAV confirms from where it is)
             return self._loiter_at(self.last_place[name])
         if action.name in _WEAPONS:
-            order = self._loiter_at(self.last_place[name])
             row = _weapon_row(action)
             target = (float(obs["units"][row, _UNIT_X]), float(obs["units"][row, _UNIT_Y]))
-            if (run.fired < run.missiles and aircraft[i, _MISSILES] >= 1
-                    and math.dist(aircraft[i, :2], target) < mission_suite.MISSILE_RANGE):
+            if run.orbit is None:
+                run.orbit = self._firing_orbit(action, target, obs)
+            order = Order("loiter", point=run.orbit)
+            distance = math.dist(aircraft[i, :2], target)
+            nearest = abs(math.dist(run.orbit, target) - LOITER_RADIUS)  # the orbit's closest pass
+            ready = distance <= nearest + FIRING_SLACK or self.time - run.start >= FIRING_WAIT
+            if (run.fired < run.missiles and aircraft[i, _MISSILES] >= 1 and ready
+                    and distance < mission_suite.MISSILE_RANGE):
                 run.fired += 1
                 self.fired += 1
-                distance = math.dist(aircraft[i, :2], target)
                 self._say(name, "fire", f"{name} fires at {_unit_name(row)} from {distance:.0f} m",
                           unit=row, distance=distance, action=action.label)
                 order = replace(order, fire=row)
             return order
         return self._loiter_at(self.last_place[name])  # plan_mission: the operator approves
+
+    def _firing_orbit(self, action: PlannedAction, target: tuple[float, float], obs) -> tuple[float, float]:
+        """The orbit a strike fires from: of the orbits no SAM site threatens (Ts of the living
+        SAMs 0 all round), the one centred nearest the target (closer shots hit more often:
+        P(hit) = 0.9 (1 - d / 4 km)^0.5); the station's when there is none nearer. Candidate
+        centres lie on rings around the target every 100 m out to the station's distance, 24
+        bearings. A suppression fires from its station (its target is the SAM itself). [design:
+        docs/mission.md has what a clearance margin around the orbit did.]"""
+        station = self.place_xy[self.last_place[action.args[0]]]
+        if action.name != "strike":
+            return station
+        sams = mission_suite.units_from_observation(obs["units"], sams_only=True)
+        angles = np.linspace(0.0, 2 * math.pi, 24, endpoint=False)
+        unit = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+        limit = math.dist(station, target)
+        for radius in np.arange(0.0, limit, 100.0):
+            centres = np.asarray(target) + radius * unit[: 1 if radius == 0.0 else 24]
+            orbits = centres[:, None, :] + LOITER_RADIUS * unit[None]
+            clear = len(sams) == 0 or ~(situation.combined_threat(orbits, sams) > 0.0).any(axis=1)
+            if np.any(clear):
+                x, y = centres[int(np.argmax(clear))]
+                return (float(x), float(y))
+        return station
 
     def _route(self, name: str, place: str, key, aircraft, start=None) -> Order:
         i = NAMES.index(name)

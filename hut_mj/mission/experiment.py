@@ -1,8 +1,9 @@
 """``hut experiment mission``: the planned, replanned mission against the scripted heuristic, on
 the same seeded missions, without and with random emergent events.
 
-Four conditions fly the same N scenarios (seeds ``seed .. seed + N - 1``, held out from every
-design choice of the executor, which were made on seeds 0-29): the plan executed with
+Four conditions fly the same N scenarios (seeds ``seed .. seed + N - 1``, by default 2000 on:
+held out from every design choice of the executor, made on seeds 0-29 and 1000-1049): the plan
+executed with
 replanning (``hut_mj.mission.run.fly_batch``) and the suite's scripted ``heuristic``
 (``fly_heuristic_batch``), each without events and with the suite's random events
 (``random_events=True``: the same draws for both, as they come from each scenario's seed).
@@ -24,8 +25,9 @@ from hut_mj.mission.executor import MissionConfig
 from hut_mj.mission.run import MissionResult, check_config, fly_batch, fly_heuristic_batch
 from hut_mj.outputs import save_figure, write_json
 
-#: First scenario seed of the experiment: held out (the executor's design used seeds 0-29).
-MISSION_SEED = 1000
+#: First scenario seed of the experiment: held out (the executor was designed on seeds 0-29 and
+#: 1000-1049).
+MISSION_SEED = 2000
 CONDITIONS = ("planned", "planned+events", "heuristic", "heuristic+events")
 
 

@@ -34,7 +34,7 @@ from hut_mj.mission.steer import (
     RouteRequest,
     follower_names,
 )
-from hut_mj.mission.world import TRANSIT_SPEED
+from hut_mj.mission.world import TEAM, TRANSIT_SPEED
 from hut_mj.suite import events as suite_events
 from hut_mj.suite import mission as mission_suite
 from hut_mj.suite.batched import BatchedEnv
@@ -62,6 +62,11 @@ def check_config(config: MissionConfig) -> MissionConfig:
     return config
 
 
+#: [design] A* routes weigh threat by the planner's risk weight of the aircraft's kind (MAV 4,
+#: UAV_Z 1, UAV_ZD 1.2) times A*'s default 20 per unit of Ts: losing the MAV fails the mission.
+ROUTE_THREAT_WEIGHT = 20.0
+
+
 class Steering:
     """One copy's steering: the orders of a decision into setpoints (roll, speed, altitude,
     fire) of the mission suite's action.
@@ -71,7 +76,14 @@ class Steering:
     """
 
     def __init__(self, config: MissionConfig):
-        self.router = Router(config.router)
+        from planner.hut import DEFAULT_KINDS
+
+        weights = [ROUTE_THREAT_WEIGHT * DEFAULT_KINDS[kind].risk_weight for _, kind, _ in TEAM]
+        routers: dict[float, Router] = {}
+        for weight in weights:
+            if weight not in routers:
+                routers[weight] = Router(config.router, threat_weight=weight)
+        self.routers = [routers[w] for w in weights]  # per aircraft (one router per weight)
         self.loiter = Loiter()
         self.formation = Formation(config.follower)
 
@@ -93,18 +105,25 @@ class Steering:
         roll = np.zeros(len(NAMES))
         speed = np.minimum(TRANSIT_SPEED, cap)
         kinematics = [Kinematics.from_row(row) for row in aircraft]
-        routes, loiters, follows = [], [], []
+        routes: dict[int, list] = {}
+        loiters, follows = [], []
         for i, order in enumerate(orders):
             if order.mode == "route":
-                wanted = None if cap[i] >= self.router.speed else float(cap[i])
-                routes.append((i, RouteRequest(order.key, kinematics[i], order.start, order.point, units,
-                                               AIRFRAMES[i], wanted)))
+                router = self.routers[i]
+                wanted = None if cap[i] >= router.speed else float(cap[i])
+                routes.setdefault(id(router), []).append((i, RouteRequest(
+                    order.key, kinematics[i], order.start, order.point, units, AIRFRAMES[i], wanted)))
             elif order.mode == "loiter":
                 loiters.append((i, LoiterRequest(kinematics[i], order.point, speed=float(speed[i]),
                                                  airframe=AIRFRAMES[i])))
             elif order.mode == "follow":
                 follows.append((i, order))
-        for calls, steer in ((routes, self.router), (loiters, self.loiter)):
+        every_router = {id(r): r for r in self.routers}
+        calls_of = [(calls, every_router[key]) for key, calls in routes.items()]
+        for router in every_router.values():
+            if id(router) not in routes:
+                router([])  # no leg this decision: it forgets its legs, as for any missing key
+        for calls, steer in calls_of + [(loiters, self.loiter)]:
             if calls:
                 out = steer([request for _, request in calls])
                 for (i, _), r, s in zip(calls, out.roll, out.speed):

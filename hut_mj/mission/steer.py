@@ -61,6 +61,9 @@ from hut_mj.suite import flocking, mission, pathplan
 from hut_mj.suite.core import to_body_frame, wrap_angle
 
 GRAVITY = 9.81
+#: continuous steering (A*): roll per rad of bearing, and seconds of the present turn added
+#: to the bearing (``control.paths.roll_index``'s law, without its three-roll rounding)
+STEER_GAIN, STEER_LEAD = 2.0, 0.3
 #: the routers by name
 ROUTERS = ("astar", "d3qn", "straight")
 #: pathplan's map: extent = leg length + FRAME_MARGIN (m), MAP_SIZE px, FRAMES maps
@@ -76,10 +79,12 @@ MAX_LOITER_ROLL = math.radians(30.0)
 #: longest leg the router sees at once; ``stand_off`` stop short of a covered goal and dash;
 #: ``network_speed`` the airspeed the policy is told (the D3QN's: see the module docstring).
 ROUTER_DEFAULTS: dict[str, dict] = {
-    "astar": dict(speed=MISSION_SPEED, max_leg=None, stand_off=False, network_speed=None),
+    "astar": dict(speed=MISSION_SPEED, max_leg=None, stand_off=False, network_speed=None,
+                  max_roll=MAX_LOITER_ROLL),
     "d3qn": dict(speed=MISSION_SPEED, max_leg=4000.0, stand_off=True,
-                 network_speed=pathplan.SPEED),
-    "straight": dict(speed=MISSION_SPEED, max_leg=None, stand_off=False, network_speed=None),
+                 network_speed=pathplan.SPEED, max_roll=None),
+    "straight": dict(speed=MISSION_SPEED, max_leg=None, stand_off=False, network_speed=None,
+                     max_roll=None),
 }
 
 
@@ -333,6 +338,11 @@ class Router:
         max_leg: longest (sub-)leg (m, >= 500), None for none; ``...`` (the default): from
             ``ROUTER_DEFAULTS``.
         stand_off: stop short of a covered goal and dash; default from ``ROUTER_DEFAULTS``.
+        max_roll: A* only: steer its pure-pursuit bearing continuously, roll = -2 x (bearing +
+            0.3 s x turn rate) clipped to +-``max_roll`` (rad), instead of pathplan's +-15 deg
+            choices (whose 490 m turn radius at 36 m/s can carry an aircraft leaving an orbit
+            into a zone it is turning away from); None: pathplan's three rolls; ``...`` (the
+            default): from ``ROUTER_DEFAULTS`` (30 deg for A*).
         network_speed: airspeed (m/s) the policy is told, None for the true one; ``...``
             (the default): from ``ROUTER_DEFAULTS``.
         handover: sub-goal handover distance (m, default 400).
@@ -347,7 +357,8 @@ class Router:
     def __init__(self, router: str = "astar", *, speed: float | None = None,
                  max_leg: float | None | EllipsisType = ..., stand_off: bool | None = None,
                  network_speed: float | None | EllipsisType = ..., handover: float = 400.0,
-                 lookahead: float = 300.0, threat_weight: float = 20.0):
+                 lookahead: float = 300.0, threat_weight: float = 20.0,
+                 max_roll: float | None | EllipsisType = ...):
         if router not in ROUTERS:
             raise ValueError(f"unknown router {router!r}; valid routers: {', '.join(ROUTERS)}")
         defaults = ROUTER_DEFAULTS[router]
@@ -370,6 +381,14 @@ class Router:
         if not (math.isfinite(handover) and handover > 0):
             raise ValueError(f"handover must be > 0 m, got {handover}")
         self.handover = float(handover)
+        self.max_roll = defaults["max_roll"] if max_roll is ... else max_roll
+        if self.max_roll is not None:
+            if router != "astar":
+                raise ValueError("max_roll (continuous steering) needs the astar router, whose path "
+                                 "gives a bearing; d3qn and straight choose among pathplan.ROLLS")
+            if not (math.isfinite(self.max_roll) and 0 < self.max_roll <= math.radians(45)):
+                raise ValueError(f"max_roll must be None or in (0, 45 deg] (rad), got {max_roll}")
+            self.max_roll = float(self.max_roll)
         if router == "d3qn":
             from rl.policies import planner
 
@@ -520,17 +539,23 @@ class Router:
             state = observation["state"].copy()
             state[:, 4] = self.network_speed
             seen = dict(situation=observation["situation"], state=state)
-        index = np.asarray(self.policy(seen), int).reshape(len(requests))
-        dash = np.array([self._legs[r.key].dash for r in requests])
-        if dash.any():  # the last stretch from a stand-off point: straight at the goal
-            straight = self._dash(dict(state=observation["state"][dash]))
-            index[dash] = np.asarray(straight, int).reshape(-1)
         speed = np.empty(len(requests))
         for i, r in enumerate(requests):
             wanted = self.speed if r.speed is None else float(r.speed)
             _finite(f"request {r.key!r} speed", wanted)
             band = envelope(r.airframe)
             speed[i] = min(max(wanted, band.speed_min), band.speed_max)
+        if self.max_roll is not None:  # A* flies its path with the bank it needs, not +-15 deg
+            state = observation["state"]
+            rate = GRAVITY * np.tan(state[:, 3]) / np.maximum(state[:, 4], 1.0)
+            predicted = self.policy.bearings(seen) + STEER_LEAD * rate
+            roll = np.clip(-STEER_GAIN * predicted, -self.max_roll, self.max_roll)
+            return Setpoints(roll, speed)
+        index = np.asarray(self.policy(seen), int).reshape(len(requests))
+        dash = np.array([self._legs[r.key].dash for r in requests])
+        if dash.any():  # the last stretch from a stand-off point: straight at the goal
+            straight = self._dash(dict(state=observation["state"][dash]))
+            index[dash] = np.asarray(straight, int).reshape(-1)
         return Setpoints(pathplan.ROLLS[index].astype(float), speed)
 
 

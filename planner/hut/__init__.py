@@ -24,7 +24,7 @@ Design choices the paper leaves open are listed in ``docs/planner.md``.
 from planner.hut.domain import build_domain
 from planner.hut.events import AircraftLost, CommFailure, HUTEvent, TargetDestroyed, mission_accomplished, replan_after
 from planner.hut.ia_table import hut_ia_table
-from planner.hut.problem import MAKESPAN_WEIGHT, build_problem, hut_social_rules
+from planner.hut.problem import MAKESPAN_WEIGHT, MISSION_TIME_WEIGHT, build_problem, hut_social_rules
 from planner.hut.world import (
     DEFAULT_KINDS,
     ActionTimes,
@@ -40,7 +40,7 @@ from planner.hut.world import (
 )
 
 __all__ = [
-    "DEFAULT_KINDS", "MAKESPAN_WEIGHT", "ActionTimes", "AircraftKind", "AircraftLost", "AircraftSpec", "CommFailure",
+    "DEFAULT_KINDS", "MAKESPAN_WEIGHT", "MISSION_TIME_WEIGHT", "ActionTimes", "AircraftKind", "AircraftLost", "AircraftSpec", "CommFailure",
     "HUTCosts", "HUTEvent", "HUTTables", "HUTWorld", "Place", "TargetDestroyed", "TargetSpec", "ThreatField",
     "build_domain", "build_problem", "build_tables", "hut_ia_table", "hut_social_rules", "mission_accomplished",
     "replan_after",

@@ -8,12 +8,16 @@ from planner.hut.world import HUTWorld
 from planner.ia import IATable
 from planner.lang import Domain
 from planner.problem import Problem
-from planner.social import SocialRules, UndesirableSequence
+from planner.social import Makespan, SocialRules, UndesirableSequence
 
 #: [design] Weight of the makespan, per second: one cost unit per minute of mission, about what
 #: an aircraft's search at a lightly defended place costs. It makes the team work in parallel
 #: (a second formation saves minutes for a few tenths of fuel and exposure).
 MAKESPAN_WEIGHT = 1.0 / 60.0
+#: [design] Weight of the mission time, per second: the time the last strike ends (the suite's
+#: mission is accomplished when both targets fall), one cost unit per minute, so targets are
+#: struck early rather than after the other task locations are searched.
+MISSION_TIME_WEIGHT = 1.0 / 60.0
 
 
 def build_problem(world: HUTWorld, ia_table: IATable | None = None, domain: Domain | None = None) -> Problem:
@@ -79,9 +83,10 @@ def hut_social_rules() -> SocialRules:
 
     Returns:
         Wasted time 0.2 per minute waited, effort balance 2.0 per standard deviation of actions,
-        intricacy 0.5 per cross-stream link, makespan :data:`MAKESPAN_WEIGHT` per second, and
-        the undesirable sequence ``fly_to`` then ``fly_to`` (an aircraft passing through a
-        place without working there), 1.0 each.
+        intricacy 0.5 per cross-stream link, makespan :data:`MAKESPAN_WEIGHT` per second, the
+        mission time (``mission_time``: the end of the last strike) :data:`MISSION_TIME_WEIGHT`
+        per second, and the undesirable sequence ``fly_to`` then ``fly_to`` (an aircraft passing
+        through a place without working there), 1.0 each.
     """
     return SocialRules(
         wasted_time=0.2 / 60.0,
@@ -89,4 +94,5 @@ def hut_social_rules() -> SocialRules:
         intricacy=0.5,
         makespan=MAKESPAN_WEIGHT,
         undesirable=[UndesirableSequence(("fly_to", "fly_to"), weight=1.0)],
+        extra=[Makespan(MISSION_TIME_WEIGHT, names=("strike",), name="mission_time")],
     )

@@ -96,12 +96,19 @@ def test_both_formations_work_in_parallel(hut5_result):
 
 
 def test_valuing_mission_time_shortens_the_mission(hut5_problem, hut5_result):
+    # Without the makespan and mission-time rules the plan is cheaper in action cost but
+    # takes longer; the mission time is the end of the last strike.
     rules = hut_social_rules()
     rules.makespan = 0.0
+    rules.extra = []
     slow = Planner(hut5_problem, SearchConfig(social=rules)).plan()
     assert slow.optimal
-    assert slow.best.makespan > hut5_result.best.makespan + 60.0
-    assert slow.best.cost.action_cost <= hut5_result.best.cost.action_cost + 1e-9
+    best = hut5_result.best
+    last_strike = lambda plan: max(a.end for a in plan.actions if a.name == "strike")  # noqa: E731
+    assert slow.best.makespan > best.makespan + 60.0
+    assert last_strike(slow.best) >= last_strike(best)
+    assert slow.best.cost.action_cost <= best.cost.action_cost + 1e-9
+    assert best.cost.rules["mission_time"].raw == pytest.approx(last_strike(best))
 
 
 def test_weapons_and_sensors_constrain_who_does_what(hut5_problem, hut5_result):

@@ -62,24 +62,25 @@ def test_undesirable_sequences_count_consecutive_occurrences_per_stream():
 
 def test_step_increments_add_up_to_final_for_monotone_rules():
     plan = _plan()
-    rules = [WastedTime(1.0), Intricacy(1.0), UndesirableSequence(("go", "go"), 1.0), Makespan(1.0)]
+    rules = [WastedTime(1.0), Intricacy(1.0), UndesirableSequence(("go", "go"), 1.0), Makespan(1.0),
+             Makespan(1.0, names=("go",))]
     totals = [0.0] * len(rules)
     previous = {agent: () for agent in plan.agents}
     free = {agent: None for agent in plan.agents}
-    makespan = 0.0
     for action in sorted(plan.actions, key=lambda a: (a.start, a.index)):
         gaps = {agent: (action.start - free[agent]) if free[agent] is not None else 0.0 for agent in action.agents}
         context = StepContext(action, {agent: previous[agent] for agent in action.agents}, gaps,
-                              tuple(link for link in plan.links if link.consumer == action.index), makespan)
+                              tuple(link for link in plan.links if link.consumer == action.index))
         for i, rule in enumerate(rules):
+            context.penalty = totals[i]  # as the search does: the rule's own penalty so far
             step = rule.step(context)
             assert step >= 0.0
             totals[i] += step
         for agent in action.agents:
             previous[agent] = previous[agent] + (action,)
             free[agent] = action.end
-        makespan = max(makespan, action.end)
     assert totals == [rule.final(plan) for rule in rules]
+    assert totals[-1] == 6.0 and rules[-1].name == "makespan:go"  # the last "go" ends at 6
 
 
 def test_breakdown_reports_raw_weight_and_total():
