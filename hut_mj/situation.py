@@ -67,14 +67,24 @@ def threat_level(distance, radar_range, kill_radius, no_escape_radius) -> np.nda
     return np.where(d >= rr, 0.0, np.where(d >= rm, tracked, np.where(d >= rk, kill, 1.0)))
 
 
+def unit_threats(points, units: Units) -> np.ndarray:
+    """Tp of every unit at ``points`` (..., 2): (..., K)."""
+    points = np.asarray(points, float)
+    d = np.linalg.norm(points[..., None, :] - units.xy, axis=-1)  # (..., K)
+    return threat_level(d, units.radar_range, units.kill_radius, units.no_escape_radius)
+
+
+def combine(tp: np.ndarray) -> np.ndarray:
+    """Ts of independent units' threats ``tp`` (..., K): 1 - prod over the last axis of (1 - Tp)."""
+    return 1.0 - np.prod(1.0 - np.asarray(tp, float), axis=-1)
+
+
 def combined_threat(points, units: Units) -> np.ndarray:
     """Ts at ``points`` (..., 2): 1 - prod over units of (1 - Tp)."""
     points = np.asarray(points, float)
     if len(units) == 0:
         return np.zeros(points.shape[:-1])
-    d = np.linalg.norm(points[..., None, :] - units.xy, axis=-1)  # (..., K)
-    tp = threat_level(d, units.radar_range, units.kill_radius, units.no_escape_radius)
-    return 1.0 - np.prod(1.0 - tp, axis=-1)
+    return combine(unit_threats(points, units))
 
 
 def in_zones(points, units: Units) -> tuple[np.ndarray, np.ndarray]:

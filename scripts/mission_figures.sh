@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerate the mission figures of README.md and docs/mission.md (about 25 minutes on the
+# Regenerate the mission figures of README.md and docs/mission.md (about 17 minutes on the
 # project's 2-core machine): the example mission (scenario 0) and `hut experiment mission` over
 # the 50 held-out scenarios 1000-1049. Prints the tables the README and docs quote.
 set -euo pipefail

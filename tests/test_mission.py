@@ -163,3 +163,19 @@ def test_hut_mission_refuses_unknown_names(tmp_path, capsys):
     assert "unknown router 'bfs'" in capsys.readouterr().err
     assert main(["mission", "--follower", "pid", "--out", str(tmp_path / "x"), "--no-progress"]) == 2
     assert "unknown follower 'pid'" in capsys.readouterr().err
+
+
+def test_hut_experiment_mission_writes_its_figures(tmp_path, capsys):
+    out = tmp_path / "exp"
+    assert main(["experiment", "mission", "--seeds", "2", "--seed", str(SEED), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "paired success, planned - heuristic" in printed
+    figures = json.loads((out / "mission.json").read_text())
+    assert figures["seeds"] == [SEED, SEED + 1]
+    assert set(figures["conditions"]) == {"planned", "planned+events", "heuristic", "heuristic+events"}
+    planned = figures["conditions"]["planned"]
+    assert planned["missions"] == 2 and planned["successes"] == sum(
+        m["success"] for m in figures["per_mission"]["planned"])
+    assert (out / "mission.png").stat().st_size > 10_000
+    assert main(["experiment", "mission", "--seeds", "1", "--out", str(out)]) == 2
+    assert "--seeds must be an integer >= 2" in capsys.readouterr().err

@@ -299,13 +299,10 @@ class MissionRun:
             triggers += self._track(obs)
             if triggers:
                 self._replan(obs, "; ".join(triggers))
-        for _ in range(len(self.current) + 1):  # start what is ready, finish what is instant
-            started = self._start_ready(obs)
-            finished = self._track(obs, only_instant=True)
-            if finished:
-                self._replan(obs, "; ".join(finished))
-            if not started and not finished:
+        for _ in range(len(self.current) + 1):  # start what is ready, end what ends at once
+            if not self._start_ready(obs):
                 break
+            self._track(obs, only_instant=True)
         self.previous = obs
         return self._orders(obs)
 
@@ -370,7 +367,9 @@ class MissionRun:
     # ------------------------------------------------------------------ actions
 
     def _track(self, obs, only_instant: bool = False) -> list[str]:
-        """Finish or fail the running actions; returns replan triggers (failures)."""
+        """Finish or fail the running actions; returns replan triggers (failures). With
+        ``only_instant`` it only ends what is complete already (an action just started whose
+        goal holds), never fails anything."""
         triggers = []
         aircraft = obs["aircraft"]
         for run in self.current:

@@ -86,12 +86,12 @@ def plot_map(result: MissionResult, path: Path) -> Path:
                   frame.centre[1] + side / 2)
         image = axes.imshow(threat, extent=extent, origin="upper", cmap="Reds", vmin=0, vmax=1, alpha=0.75)
         figure.colorbar(image, ax=axes, fraction=0.04, pad=0.02, label="combined threat Ts (all units)")
-        for row in units_obs:
+        for index, row in enumerate(units_obs):
             if row[5] <= 0:
                 continue
             if row[2] == mission_suite.SAM:
                 kill = threats.SAM_KILL_FRACTION * row[5]
-                popup = row[6] > 0 and _is_popup(row, units_obs)
+                popup = index in mission_suite.POPUP_ROWS
                 axes.add_patch(pyplot.Circle(row[:2], kill, fill=False, color="darkred", lw=1.0,
                                              ls="--" if popup else "-"))
                 axes.plot(*row[:2], marker="^", color="darkred" if row[3] > 0 else "gray", ms=7)
@@ -129,11 +129,6 @@ def plot_map(result: MissionResult, path: Path) -> Path:
     finally:
         pyplot.close(figure)
     return path
-
-
-def _is_popup(row: np.ndarray, units_obs: np.ndarray) -> bool:
-    index = int(np.flatnonzero((units_obs == row).all(axis=1))[0])
-    return index in mission_suite.POPUP_ROWS
 
 
 def write_mission_outputs(result: MissionResult, out_dir: Path, svg: bool = True) -> dict[str, Path]:

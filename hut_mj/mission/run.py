@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from hut_mj import suite
-from hut_mj.mission.executor import AIRFRAMES, ARRIVAL_RADIUS, NAMES, MissionConfig, MissionRun, Order
+from hut_mj.mission.executor import AIRFRAMES, ARRIVAL_RADIUS, NAMES, Message, MissionConfig, MissionRun, Order
 from hut_mj.mission.steer import (
     ROUTERS,
     Formation,
@@ -245,9 +245,7 @@ def _outcome(run: MissionRun | None, first, last, time: float, terminal: bool, s
     return result
 
 
-def _outcome_message(result: MissionResult):
-    from hut_mj.mission.executor import Message
-
+def _outcome_message(result: MissionResult) -> Message:
     text = (f"mission {'accomplished' if result.success else 'failed (' + result.end + ')'} at "
             f"{result.mission_time:.0f} s: {result.targets_destroyed}/2 targets, {result.missiles_fired} missiles, "
             f"{len(result.lost)} aircraft lost, {result.replans} replans")
@@ -361,26 +359,35 @@ def fly_batch(seeds: Sequence[int], config: MissionConfig | None = None, events:
 
 
 def _fly_batch(seeds, config, events, random_events, progress, nthread) -> list[MissionResult]:
+    runs = [MissionRun(config, copy=c) for c in range(len(seeds))]
+    steering = [Steering(config) for _ in seeds]
+
+    def act(c, mine, time):
+        return steering[c].action(runs[c].step(mine, time), mine)
+
+    return _batch(seeds, events, random_events, progress, nthread, f"{len(seeds)} missions", act, runs)
+
+
+def _batch(seeds, events, random_events, progress, nthread, label, act, runs=None, fired=None) -> list[MissionResult]:
+    """Step one ``BatchedEnv`` copy per seed, ``act(copy, observation, time) -> action``, until
+    every copy's first mission has ended; the outcomes in seed order (``runs``: each copy's
+    executor, or None for a policy without one, whose missiles fired ``fired`` counts)."""
     n = len(seeds)
     env = BatchedEnv("mission", "hut", n, seeds=seeds, task_kwargs=_task_kwargs(events, random_events),
                      nthread=nthread)
-    step = env.reset()
-    observation = step.observation
+    observation = env.reset().observation
     first = [{k: v[c].copy() for k, v in observation.items()} for c in range(n)]
     schedules = [env.core.event_schedule(c) for c in range(n)]
-    runs = [MissionRun(config, copy=c) for c in range(n)]
-    steering = [Steering(config) for _ in range(n)]
     tracks = [[first[c]["aircraft"][:, :3].copy()] for c in range(n)]
     alive = [[first[c]["aircraft"][:, _ALIVE] > 0.5] for c in range(n)]
     results: list[MissionResult | None] = [None] * n
     time = 0.0
-    bar = _bar(progress, env.core.time_limit, f"{n} missions")
+    bar = _bar(progress, env.core.time_limit, label)
     while any(r is None for r in results):
         actions = np.tile(neutral_action(), (n, 1))
         for c in range(n):
             if results[c] is None:
-                mine = {k: v[c] for k, v in observation.items()}
-                actions[c] = steering[c].action(runs[c].step(mine, time), mine)
+                actions[c] = act(c, {k: v[c] for k, v in observation.items()}, time)
         step = env.step(actions)
         time += env.core.decision_interval
         last = step.last()
@@ -391,9 +398,11 @@ def _fly_batch(seeds, config, events, random_events, progress, nthread) -> list[
             mine = {k: v[c] for k, v in final.items()}
             tracks[c].append(mine["aircraft"][:, :3].copy())
             alive[c].append(mine["aircraft"][:, _ALIVE] > 0.5)
-            if last[c] or _home(runs[c], mine):
-                results[c] = _outcome(runs[c], first[c], mine, time, bool(last[c] and step.discount[c] == 0.0),
-                                      seeds[c], schedules[c], tracks[c], alive[c])
+            run = None if runs is None else runs[c]
+            if last[c] or (run is not None and _home(run, mine)):
+                results[c] = _outcome(run, first[c], mine, time, bool(last[c] and step.discount[c] == 0.0),
+                                      seeds[c], schedules[c], tracks[c], alive[c],
+                                      fired=None if fired is None else fired[c])
         observation = step.observation
         if bar is not None:
             bar.update(1)
@@ -428,44 +437,14 @@ def fly_heuristic_batch(seeds: Sequence[int], events: Sequence = (), random_even
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise ValueError("fly_heuristic_batch needs at least one seed")
-    n = len(seeds)
-    env = BatchedEnv("mission", "hut", n, seeds=seeds, task_kwargs=_task_kwargs(events, random_events),
-                     nthread=nthread)
-    policy = policies.make("heuristic", "mission", env.action_spec())
-    step = env.reset()
-    observation = step.observation
-    first = [{k: v[c].copy() for k, v in observation.items()} for c in range(n)]
-    schedules = [env.core.event_schedule(c) for c in range(n)]
-    tracks = [[first[c]["aircraft"][:, :3].copy()] for c in range(n)]
-    alive = [[first[c]["aircraft"][:, _ALIVE] > 0.5] for c in range(n)]
-    fired = [0] * n
-    results: list[MissionResult | None] = [None] * n
-    time = 0.0
-    bar = _bar(progress, env.core.time_limit, f"{n} heuristic missions")
-    while any(r is None for r in results):
-        actions = np.tile(neutral_action(), (n, 1))
-        for c in range(n):
-            if results[c] is None:
-                mine = {k: v[c] for k, v in observation.items()}
-                actions[c] = policy(mine)
-                shots = np.rint(actions[c].reshape(-1, 4)[:, 3]) >= 0
-                fired[c] += int(np.sum(shots & (mine["aircraft"][:, _MISSILES] > 0) & (mine["aircraft"][:, _ALIVE] > 0.5)))
-        step = env.step(actions)
-        time += env.core.decision_interval
-        last = step.last()
-        for c in range(n):
-            if results[c] is not None:
-                continue
-            final = step.final_observation if last[c] else step.observation
-            mine = {k: v[c] for k, v in final.items()}
-            tracks[c].append(mine["aircraft"][:, :3].copy())
-            alive[c].append(mine["aircraft"][:, _ALIVE] > 0.5)
-            if last[c]:
-                results[c] = _outcome(None, first[c], mine, time, bool(step.discount[c] == 0.0), seeds[c],
-                                      schedules[c], tracks[c], alive[c], fired=fired[c])
-        observation = step.observation
-        if bar is not None:
-            bar.update(1)
-    if bar is not None:
-        bar.close()
-    return results
+    policy = policies.make("heuristic", "mission", mission_suite.Mission().action_spec())
+    fired = [0] * len(seeds)
+
+    def act(c, mine, time):
+        action = policy(mine)
+        shots = np.rint(action.reshape(-1, 4)[:, 3]) >= 0
+        fired[c] += int(np.sum(shots & (mine["aircraft"][:, _MISSILES] > 0) & (mine["aircraft"][:, _ALIVE] > 0.5)))
+        return action
+
+    return _batch(seeds, events, random_events, progress, nthread, f"{len(seeds)} heuristic missions", act,
+                  fired=fired)

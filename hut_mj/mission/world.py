@@ -189,12 +189,26 @@ def target_locations(snapshot: MissionSnapshot) -> list[int]:
 
 def threat_field(units: situation.Units, defends: Mapping[str, int]):
     """The planner's threat field (``planner.hut.ThreatField``) over ``units``: ``defends`` maps
-    a place to the index (in ``units``) of the SAM site it can destroy."""
+    a place to the index (in ``units``) of the SAM site it can destroy. Every unit's threat at
+    the points is computed once (``situation.unit_threats``) and combined
+    (``situation.combine``) without the removed SAMs, for each SAM state the tables ask for."""
+    cache: list = []  # (points, per-unit threats, Ts with every unit) of the latest points
+
     def field_at(points, removed: Iterable[str]) -> np.ndarray:
+        if not cache or cache[0] is not points:
+            tp = (situation.unit_threats(np.asarray(points, float), units) if len(units)
+                  else np.zeros((len(points), 0)))
+            cache[:] = [points, tp, situation.combine(tp)]
+        tp, full = cache[1], cache[2]
+        gone = [defends[place] for place in removed]
+        if not gone:
+            return full
         keep = np.ones(len(units), bool)
-        for place in removed:
-            keep[defends[place]] = False
-        return situation.combined_threat(np.asarray(points, float), units.subset(keep))
+        keep[gone] = False
+        out = full.copy()
+        touched = np.flatnonzero((tp[:, gone] > 0.0).any(axis=1))  # the removed SAMs' cover only
+        out[touched] = situation.combine(tp[touched][:, keep])
+        return out
     return field_at
 
 

@@ -267,18 +267,23 @@ def flight_bound(view, agenda, ordered: bool) -> float:
     (``max``). No task bound of the domain counts ``fly_to`` or ``ReturnAll``'s returns
     (``Reconnoitre``'s bound holds no entry flight), so adding this bound to the others keeps
     the search's bound admissible. Tested on nodes of the 5-aircraft search against exhaustive
-    searches of their subtrees (``tests/planner/test_plannerflight_bound.py``).
+    searches of their subtrees (``tests/planner/test_planner_flight_bound.py``).
     """
-    last = _LAST_FLIGHT_DATA
-    if last and last[0] is view.schema:
-        data = last[1]
-    else:
-        data = _flight_data(view)
-        _LAST_FLIGHT_DATA[:] = [view.schema, data]
+    data = _schema_data(view)
     try:
         return _flight_bound_from(view.facts, data, agenda, ordered)
     except KeyError:  # a fact missing from the dynamic dict (a default): read through the view
         return _flight_bound_from(_ViewFacts(view), data, agenda, ordered)
+
+
+def _schema_data(view) -> "_FlightData":
+    """The static data of the bounds, for the schema of the latest call (the fast path)."""
+    last = _LAST_FLIGHT_DATA
+    if last and last[0] is view.schema:
+        return last[1]
+    data = _flight_data(view)
+    _LAST_FLIGHT_DATA[:] = [view.schema, data]
+    return data
 
 
 def makespan_bound(view, agenda, ordered: bool, agent_ends: Mapping[str, float]) -> float:
@@ -294,12 +299,7 @@ def makespan_bound(view, agenda, ordered: bool, agent_ends: Mapping[str, float])
     set. The makespan is at least the largest of these. Tested against exhaustive searches
     with the flight bound (``tests/planner/test_planner_flight_bound.py``).
     """
-    last = _LAST_FLIGHT_DATA
-    if last and last[0] is view.schema:
-        data = last[1]
-    else:
-        data = _flight_data(view)
-        _LAST_FLIGHT_DATA[:] = [view.schema, data]
+    data = _schema_data(view)
     try:
         found = _demands(view.facts, data, agenda, ordered)
     except KeyError:

@@ -281,10 +281,11 @@ def build_tables(places: Sequence[Place], threat: ThreatField, defended: Sequenc
             legs.append((a.name, b.name, length, first, samples))
 
     def field_at(removed: frozenset[str]) -> list[float]:
-        values = [float(v) for v in threat(points, removed)]
+        raw = threat(points, removed)
+        values = raw.tolist() if hasattr(raw, "tolist") else [float(v) for v in raw]  # an array or a sequence
         if len(values) != len(points):
             raise DomainError(f"the threat field returned {len(values)} values for {len(points)} points")
-        if any(not (0.0 <= v <= 1.0) for v in values):
+        if values and not (min(values) >= 0.0 and max(values) <= 1.0):
             raise DomainError("the threat field must return Ts in [0, 1] at every point")
         return values
 
