@@ -180,6 +180,19 @@ def _train(args: argparse.Namespace) -> int:
 
 def _experiment(args: argparse.Namespace) -> int:
     out = args.out or f"out/{args.name}"
+    if args.name == "modes":
+        from hut_mj.mission import modes
+        from hut_mj.mission.executor import MissionConfig
+
+        config = MissionConfig(router=args.router, follower=args.follower)
+        seed = modes.MODES_SEED if args.seed is None else args.seed
+        result = modes.run(operators=args.operators, episodes=3 if args.episodes is None else args.episodes,
+                           seed=seed, config=config, out_dir=out, progress=not args.json)
+        print(json.dumps({k: v for k, v in result.items() if k != "per_mission"}, indent=2) if args.json
+              else modes.format_result(result))
+        if not args.json:
+            print(f"plots and JSON written to {out}/")
+        return 0
     if args.name == "mission":
         from hut_mj.mission import experiment
         from hut_mj.mission.executor import MissionConfig
@@ -233,7 +246,12 @@ def _mission(args: argparse.Namespace) -> int:
         raise ValueError(f"--events {args.events}: no such file (give a .json or .toml events file)")
     events = load_events(args.events) if args.events else ()
     config = check_config(MissionConfig(router=args.router, follower=args.follower,
-                                        replan_nodes=args.replan_nodes))
+                                        replan_nodes=args.replan_nodes, mode=args.mode,
+                                        veto_window=args.veto_window))
+    from hut_mj.mission.operators import make_operator
+
+    operator = make_operator(args.operator, lenient=args.lenient_script)
+    operator.reset(args.seed)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out} is a file; give a directory for the mission's outputs")
@@ -246,7 +264,7 @@ def _mission(args: argparse.Namespace) -> int:
     recorder = Recorder(live=False) if args.record else None
     try:
         result = fly(args.seed, config, events=events, random_events=args.random_events,
-                     progress=not (args.json or args.no_progress), on_decision=recorder)
+                     progress=not (args.json or args.no_progress), on_decision=recorder, operator=operator)
         if recorder is not None:
             recorder.save(args.record)
     finally:
@@ -278,6 +296,16 @@ def _count(text: str) -> int:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {value}")
+    return value
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number of seconds >= 0, got {text}")
     return value
 
 
@@ -370,7 +398,8 @@ def parser() -> argparse.ArgumentParser:
     train.set_defaults(run=_train)
 
     exp = sub.add_parser("experiment", help="the paper's learning experiments (PNG + JSON)")
-    exp.add_argument("name", choices=["learning-curves", "followers", "pathplan", "mission"])
+    exp.add_argument("name", choices=["learning-curves", "followers", "pathplan", "mission", "modes"])
+    exp.add_argument("--operators", type=_positive, default=15, help="modes: simulated operators (default 15)")
     exp.add_argument("--episodes", type=int,
                      help="evaluation episodes (followers: per condition, default 10; pathplan: "
                           "default 200) or training episodes (learning-curves)")
@@ -393,6 +422,16 @@ def parser() -> argparse.ArgumentParser:
     mission.add_argument("--follower", default="cacer",
                          help="escorts' flocking follower: cacer, ddpg, mpc, greedy, imitation, FILE.pt")
     mission.add_argument("--replan-nodes", type=_positive, default=20_000, help="node bound of a replan")
+    mission.add_argument("--mode", default="autonomous", choices=["autonomous", "following", "mixed"],
+                         help="how the operator and the team share decisions (default autonomous)")
+    mission.add_argument("--operator", default="careful",
+                         help="who supervises: careful, hurried, risk-taking (simulated operators) or "
+                              "scripted:FILE (commands at their times; a run's commands.json replays it)")
+    mission.add_argument("--lenient-script", action="store_true",
+                         help="with scripted:FILE, skip the entries that cannot be used (each logged as a "
+                              "rejection) instead of refusing the script")
+    mission.add_argument("--veto-window", type=_seconds, default=5.0,
+                         help="seconds a mixed-mode announcement waits for a veto (default 5)")
     mission.add_argument("--record", metavar="FILE.html", help="write an animated meshcat HTML file")
     mission.add_argument("--out", default="mission_out", metavar="DIR", help="output directory")
     mission.add_argument("--json", action="store_true", help="print the result (with the log) as JSON")

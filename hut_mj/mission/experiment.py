@@ -65,11 +65,25 @@ def _spread(values) -> dict[str, float]:
             "p95": float(np.percentile(values, 95)), "max": float(values.max())}
 
 
+def paired_stats(differences) -> dict[str, Any]:
+    """Mean and standard error of paired differences (the finite ones), and how many.
+
+    Returns:
+        ``{"mean", "se", "n"}``; ``mean`` and ``se`` are None without a difference, ``se`` 0 with one.
+    """
+    d = np.asarray(differences, float)
+    d = d[np.isfinite(d)]
+    if d.size == 0:
+        return {"mean": None, "se": None, "n": 0}
+    return {"mean": float(d.mean()), "se": float(d.std(ddof=1) / math.sqrt(d.size)) if d.size > 1 else 0.0,
+            "n": int(d.size)}
+
+
 def _paired(a: list[MissionResult], b: list[MissionResult]) -> dict[str, float]:
     """Success of ``a`` minus ``b`` on the same scenarios: mean and standard error."""
     d = np.array([float(x.success) - float(y.success) for x, y in zip(a, b)])
-    return {"mean": float(d.mean()), "se": float(d.std(ddof=1) / math.sqrt(len(d))) if len(d) > 1 else 0.0,
-            "a_only": int(np.sum(d > 0)), "b_only": int(np.sum(d < 0))}
+    stats = paired_stats(d)
+    return {"mean": stats["mean"], "se": stats["se"], "a_only": int(np.sum(d > 0)), "b_only": int(np.sum(d < 0))}
 
 
 def run(seeds: int = 50, seed: int = MISSION_SEED, config: MissionConfig | None = None,

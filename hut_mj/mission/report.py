@@ -11,6 +11,7 @@ import numpy as np
 
 from hut_mj import situation
 from hut_mj.mission.executor import NAMES
+from hut_mj.mission.operators import write_script
 from hut_mj.mission.run import MissionResult
 from hut_mj.outputs import save_figure, write_atomic
 from hut_mj.suite import mission as mission_suite
@@ -24,16 +25,23 @@ def summary_table(result: MissionResult) -> str:
              f"{result.mission_time:.0f} s; targets destroyed {result.targets_destroyed}/2; missiles fired "
              f"{result.missiles_fired}; aircraft lost {len(result.lost)}"
              + (f" ({', '.join(result.lost)})" if result.lost else "") + f"; replans {result.replans}"]
+    if result.run is not None:
+        operator = getattr(result.run.operator, "name", "none")
+        lines.append(f"mode {result.mode} (at the end: {result.run.arbiter.mode}), operator {operator}: "
+                     f"{result.vetoes} vetoes, {result.alerts} threat alerts, {result.commands} commands taken")
     if result.events:
         lines.append("events: " + "; ".join(_event_text(e) for e in result.events))
-    head = f"{'aircraft':8} {'alive':>5} {'radar zone':>10} {'SAM zone':>9} {'actions done':>12} {'failed':>6}"
+    head = (f"{'aircraft':8} {'alive':>5} {'radar zone':>10} {'SAM zone':>9} {'actions done':>12} {'failed':>6} "
+            f"{'security min / mean':>20}")
     lines += ["", head, "-" * len(head)]
     alive = result.alive[-1]
     for i, name in enumerate(NAMES):
         runs = [r for r in result.run.runs if r.action.agents[0] == name]
+        security = (f"{result.security[:, i].min():.0f} / {result.security[:, i].mean():.0f}"
+                    if len(result.security) else "-")
         lines.append(f"{name:8} {'yes' if alive[i] else 'no':>5} {result.zone_entries[name]['radar']:>10} "
                      f"{result.zone_entries[name]['sam']:>9} {sum(r.status == 'done' for r in runs):>12} "
-                     f"{sum(r.status == 'failed' for r in runs):>6}")
+                     f"{sum(r.status == 'failed' for r in runs):>6} {security:>20}")
     head = f"{'plan':>4} {'time (s)':>8} {'planning (ms)':>13} {'nodes':>7} {'optimal':>7}  trigger"
     lines += ["", head, "-" * len(head)]
     for k, plan in enumerate(result.run.plans):
@@ -135,8 +143,11 @@ def write_mission_outputs(result: MissionResult, out_dir: Path, svg: bool = True
     """Write every output of a mission into ``out_dir`` (created; files written atomically).
 
     Files: ``summary.txt``, ``mission.json`` (figures), ``log.jsonl`` (the message log),
-    ``map.png``, ``gantt.png`` (the first plan against what ran), and per plan k the planner's
-    outputs with the prefix ``plan<k>_`` (tree DOT/SVG, Gantt, summary, JSON).
+    ``map.png``, ``security.png`` (every aircraft's security state), ``commands.json`` (every
+    command the operator sent, at the decision that took it up, taken or rejected:
+    ``--operator scripted:commands.json`` replays the mission exactly),
+    ``gantt.png`` (the first plan against what ran), and per plan k the planner's outputs with
+    the prefix ``plan<k>_`` (tree DOT/SVG, Gantt, summary, JSON).
 
     Returns:
         What was written, by name.
@@ -148,6 +159,8 @@ def write_mission_outputs(result: MissionResult, out_dir: Path, svg: bool = True
     paths["json"] = _write_text(out_dir / "mission.json", json.dumps(result.to_dict(log=False), indent=2) + "\n")
     paths["log"] = _write_text(out_dir / "log.jsonl", "".join(json.dumps(m.to_dict()) + "\n" for m in result.run.log))
     paths["map"] = plot_map(result, out_dir / "map.png")
+    paths["security"] = plot_security(result, out_dir / "security.png")
+    paths["commands"] = write_script(result.run.received, out_dir / "commands.json")
     plans = result.run.plans
     if plans and plans[0].result is not None:
         paths["gantt"] = write_gantt(plans[0].plan, out_dir / "gantt.png",
@@ -161,6 +174,35 @@ def write_mission_outputs(result: MissionResult, out_dir: Path, svg: bool = True
         for key, path in files.paths.items():
             paths[f"plan{k}_{key}"] = path
     return paths
+
+
+def plot_security(result: MissionResult, path: Path) -> Path:
+    """Every aircraft's security state over the mission (PNG), as the paper's Fig. 13(h)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot
+
+    figure, axes = pyplot.subplots(figsize=(10, 4), dpi=110)
+    try:
+        colours = agent_colours(NAMES)
+        times = np.arange(len(result.security))
+        for i, name in enumerate(NAMES):
+            axes.plot(times, result.security[:, i], color=colours[name], label=name, lw=1.4)
+        for m in result.run.log if result.run is not None else ():
+            if m.kind == "alert":
+                axes.axvline(m.time, color="gray", lw=0.5, alpha=0.4)
+        axes.set_ylim(-2, 102)
+        axes.set_xlabel("mission time (s)")
+        axes.set_ylabel("security state (0-100)")
+        axes.set_title(f"mission {result.seed} ({result.mode}): security state of every aircraft "
+                       "(gray lines: threat alerts)", fontsize=9)
+        axes.legend(fontsize=8, loc="lower left")
+        figure.tight_layout()
+        save_figure(figure, path)
+    finally:
+        pyplot.close(figure)
+    return path
 
 
 def _write_text(path: Path, text: str) -> Path:

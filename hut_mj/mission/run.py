@@ -16,12 +16,12 @@ from __future__ import annotations
 import contextlib
 import math
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
-from hut_mj import suite
+from hut_mj import situation, suite
 from hut_mj.mission.executor import AIRFRAMES, ARRIVAL_RADIUS, NAMES, Message, MissionConfig, MissionRun, Order
 from hut_mj.mission.steer import (
     ROUTERS,
@@ -38,9 +38,13 @@ from hut_mj.mission.world import TEAM, TRANSIT_SPEED
 from hut_mj.suite import events as suite_events
 from hut_mj.suite import mission as mission_suite
 from hut_mj.suite.batched import BatchedEnv
+from planner.arbiter import MODES
 
 _ALIVE, _MISSILES = 6, 7
 _MAX_SPEED = 1
+
+
+_NO_THREATS = situation.Units(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
 
 
 def check_config(config: MissionConfig) -> MissionConfig:
@@ -59,6 +63,10 @@ def check_config(config: MissionConfig) -> MissionConfig:
         value = getattr(config, name)
         if not isinstance(value, int) or value < 1:
             raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    if config.mode not in MODES:
+        raise ValueError(f"unknown mode {config.mode!r}; choose one of {', '.join(MODES)}")
+    if not (math.isfinite(config.veto_window) and config.veto_window >= 0):
+        raise ValueError(f"the veto window must be a finite number of seconds >= 0, got {config.veto_window!r}")
     return config
 
 
@@ -84,6 +92,9 @@ class Steering:
             if weight not in routers:
                 routers[weight] = Router(config.router, threat_weight=weight)
         self.routers = [routers[w] for w in weights]  # per aircraft (one router per weight)
+        # operators' gotos and vetoed path changes fly straight: A* on a map without threats,
+        # steered with its 30 deg of bank
+        self.direct = Router("astar")
         self.loiter = Loiter()
         self.formation = Formation(config.follower)
 
@@ -108,17 +119,18 @@ class Steering:
         routes: dict[int, list] = {}
         loiters, follows = [], []
         for i, order in enumerate(orders):
-            if order.mode == "route":
-                router = self.routers[i]
+            if order.mode in ("route", "direct"):
+                router = self.routers[i] if order.mode == "route" else self.direct
                 wanted = None if cap[i] >= router.speed else float(cap[i])
+                known = _NO_THREATS if order.mode == "direct" else units if order.threats is None else order.threats
                 routes.setdefault(id(router), []).append((i, RouteRequest(
-                    order.key, kinematics[i], order.start, order.point, units, AIRFRAMES[i], wanted)))
+                    order.key, kinematics[i], order.start, order.point, known, AIRFRAMES[i], wanted)))
             elif order.mode == "loiter":
                 loiters.append((i, LoiterRequest(kinematics[i], order.point, speed=float(speed[i]),
                                                  airframe=AIRFRAMES[i])))
             elif order.mode == "follow":
                 follows.append((i, order))
-        every_router = {id(r): r for r in self.routers}
+        every_router = {id(r): r for r in self.routers + [self.direct]}
         calls_of = [(calls, every_router[key]) for key, calls in routes.items()]
         for router in every_router.values():
             if id(router) not in routes:
@@ -165,6 +177,15 @@ class MissionResult:
         run: The executor (log, plans, actions as they ran); ``None`` for the heuristic.
         tracks: (T + 1, 5, 3) x, y, altitude of every aircraft at every decision.
         alive: (T + 1, 5) whether each aircraft was alive.
+        units, task_locations: The scenario's units (at the end) and task locations.
+        mode: The mode the mission started in (an operator may have switched it).
+        vetoes: Proposals the operator vetoed.
+        alerts: Threat alerts the UAVs gave.
+        commands: Operator commands the arbiter took.
+        security: (T, 5) every aircraft's security state at every decision
+            (``hut_mj.mission.security``).
+        security_min: Per aircraft, its lowest security state.
+        arbitration: What the arbiter decided (:func:`arbitration`).
     """
 
     seed: int
@@ -184,6 +205,13 @@ class MissionResult:
     alive: np.ndarray = field(repr=False)
     units: np.ndarray = field(repr=False)
     task_locations: np.ndarray = field(repr=False)
+    mode: str = "autonomous"
+    vetoes: int = 0
+    alerts: int = 0
+    commands: int = 0
+    security: np.ndarray = field(default_factory=lambda: np.zeros((0, 5)), repr=False)
+    security_min: dict[str, float] = field(default_factory=dict)
+    arbitration: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self, log: bool = True) -> dict[str, Any]:
         """JSON-ready figures (and the message log)."""
@@ -196,6 +224,10 @@ class MissionResult:
         }
         if self.run is None:
             return out
+        out.update(mode=self.mode, vetoes=self.vetoes, alerts=self.alerts, commands=self.commands,
+                   arbitration=self.arbitration, security_min=self.security_min,
+                   security_mean={n: float(self.security[:, i].mean()) for i, n in enumerate(NAMES)}
+                   if len(self.security) else {})
         out["plans"] = [{"time": p.time, "trigger": p.trigger, "seconds": p.seconds, "error": p.error,
                          "nodes": None if p.result is None else p.result.stats.nodes_expanded,
                          "optimal": None if p.result is None else p.result.optimal,
@@ -241,8 +273,45 @@ def _outcome(run: MissionRun | None, first, last, time: float, terminal: bool, s
         tracks=np.array(tracks), alive=np.array(alive), units=units.copy(),
         task_locations=np.asarray(first["task_locations"]).copy())
     if run is not None:
+        _, scores = run.security.series()
+        result.mode = run.config.mode
+        result.vetoes = sum(1 for d in run.arbiter.log if d.subject == "proposal" and d.outcome == "vetoed")
+        result.alerts = sum(1 for m in run.log if m.kind == "alert")
+        result.commands = len(run.taken)
+        result.arbitration = arbitration(run)
+        result.security = scores
+        result.security_min = {n: float(scores[:, i].min()) for i, n in enumerate(NAMES)} if len(scores) else {}
+    if run is not None:
         run.log.append(_outcome_message(result))
     return result
+
+
+def arbitration(run: MissionRun) -> dict[str, float]:
+    """What the arbiter decided over a mission: proposals announced (put to the operator, not
+    decided at once), of them run when their window ran out, run early (accepted or authorised),
+    vetoed, and open at the end; proposals held by the mode; the seconds announced proposals
+    waited in all (to their closing or the mission's end); vetoes that came after the window
+    had closed."""
+    closed: dict[int, Any] = {}
+    announced: dict[int, Any] = {}
+    held = 0
+    for d in run.arbiter.log:
+        if d.subject != "proposal":
+            continue
+        if d.outcome == "wait":
+            announced[d.proposal.id] = d
+        elif d.proposal.id in announced:
+            closed[d.proposal.id] = d
+        held += d.outcome == "held"
+    by = {"window": 0, "early": 0, "vetoed": 0}
+    for d in closed.values():
+        by["vetoed" if d.outcome == "vetoed" else "window" if d.reason.startswith("no veto") else "early"] += 1
+    waited = sum((closed[k].time if k in closed else run.time) - d.time for k, d in announced.items())
+    late = sum(1 for d in run.arbiter.log if d.subject == "command" and d.outcome == "rejected"
+               and d.command.kind == "veto" and ("window closed" in d.reason or "is closed" in d.reason))
+    return {"announced": len(announced), "run_after_window": by["window"], "run_early": by["early"],
+            "vetoed": by["vetoed"], "open": len(announced) - len(closed), "held": held,
+            "waited_seconds": float(waited), "late_vetoes": late}
 
 
 def _outcome_message(result: MissionResult) -> Message:
@@ -281,7 +350,7 @@ def _task_kwargs(events, random_events: bool) -> dict:
 
 def fly(seed: int, config: MissionConfig | None = None, events: Sequence = (), random_events: bool = False,
         progress: bool = False, on_decision: Callable[[Any, float], None] | None = None,
-        until: float | None = None) -> MissionResult:
+        until: float | None = None, operator=None) -> MissionResult:
     """Fly one mission on the dm_control environment of ``mission/hut``.
 
     Args:
@@ -294,6 +363,7 @@ def fly(seed: int, config: MissionConfig | None = None, events: Sequence = (), r
             (e.g. to record the flight in meshcat).
         until: Stop at this mission time (s) if the mission has not ended by then (its end is
             then ``stopped``).
+        operator: Who supervises (``hut_mj.mission.operators``; reset by the caller), or None.
 
     Returns:
         The outcome.
@@ -302,16 +372,16 @@ def fly(seed: int, config: MissionConfig | None = None, events: Sequence = (), r
     if until is not None and not (math.isfinite(until) and until > 0):
         raise ValueError(f"until must be a finite time > 0 s, got {until!r}")
     with _one_torch_thread():
-        return _fly(seed, config, events, random_events, progress, on_decision, until)
+        return _fly(seed, config, events, random_events, progress, on_decision, until, operator)
 
 
-def _fly(seed, config, events, random_events, progress, on_decision, until) -> MissionResult:
+def _fly(seed, config, events, random_events, progress, on_decision, until, operator) -> MissionResult:
     task_kwargs = {"random": seed, **_task_kwargs(events, random_events)}
     env = suite.load("mission", "hut", task_kwargs=task_kwargs)
     step = env.reset()
     first = step.observation
     schedule = env.task.core.event_schedule(0)
-    run, steering = MissionRun(config), Steering(config)
+    run, steering = MissionRun(config, operator=operator), Steering(config)
     time, tracks, alive = 0.0, [first["aircraft"][:, :3].copy()], [first["aircraft"][:, _ALIVE] > 0.5]
     bar = _bar(progress, env.task.core.time_limit, f"mission {seed}")
     if on_decision is not None:
@@ -339,28 +409,39 @@ def _fly(seed, config, events, random_events, progress, on_decision, until) -> M
 
 
 def fly_batch(seeds: Sequence[int], config: MissionConfig | None = None, events: Sequence = (),
-              random_events: bool = False, progress: bool = False, nthread: int = 0) -> list[MissionResult]:
+              random_events: bool = False, progress: bool = False, nthread: int = 0,
+              operators: Sequence | None = None, modes: Sequence[str] | None = None) -> list[MissionResult]:
     """Fly one mission per seed as the copies of one ``BatchedEnv``.
 
     Args:
-        seeds: Scenario seeds (one copy each).
+        seeds: Scenario seeds (one copy each; a seed may repeat).
         config, events, random_events, progress: As for :func:`fly`.
         nthread: MuJoCo batch threads (0: all cores).
+        operators: One operator (or None) per copy.
+        modes: One starting mode per copy (default ``config.mode``).
 
     Returns:
-        The outcomes, in seed order; copy i's equals ``fly(seeds[i], ...)``.
+        The outcomes, in seed order; copy i's equals ``fly(seeds[i], ...)`` with its operator
+        and mode.
     """
     config = check_config(config or MissionConfig())
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise ValueError("fly_batch needs at least one seed")
+    for name, values in (("operators", operators), ("modes", modes)):
+        if values is not None and len(values) != len(seeds):
+            raise ValueError(f"{name} needs one entry per seed ({len(seeds)}), got {len(values)}")
+    configs = [config if modes is None else replace(config, mode=m) for m in (modes or [config.mode] * len(seeds))]
+    for c in configs:
+        check_config(c)
     with _one_torch_thread():
-        return _fly_batch(seeds, config, events, random_events, progress, nthread)
+        return _fly_batch(seeds, configs, events, random_events, progress, nthread,
+                          operators or [None] * len(seeds))
 
 
-def _fly_batch(seeds, config, events, random_events, progress, nthread) -> list[MissionResult]:
-    runs = [MissionRun(config, copy=c) for c in range(len(seeds))]
-    steering = [Steering(config) for _ in seeds]
+def _fly_batch(seeds, configs, events, random_events, progress, nthread, operators) -> list[MissionResult]:
+    runs = [MissionRun(configs[c], copy=c, operator=operators[c]) for c in range(len(seeds))]
+    steering = [Steering(config) for config in configs]
 
     def act(c, mine, time):
         return steering[c].action(runs[c].step(mine, time), mine)

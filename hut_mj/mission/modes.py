@@ -1,0 +1,289 @@
+"""``hut experiment modes``: the paper's mode experiment (sec. 6.3, Figs. 12-13) with simulated
+operators standing in for its 15 participants.
+
+Every operator of a seeded population (``hut_mj.mission.operators.population``) flies each of
+the three modes on the same scenarios (paired: operator o's episode e is scenario
+``seed + o * episodes + e``, with the same random events, in every mode); each (operator,
+episode) is one copy of a batch per mode. Figures, as Fig. 13: the mission time of every mission, successful or not, per mode
+(a)-(c); failures by episode index (d); missiles used (e)-(g); the MAV's security state over
+time (h); and the Fig. 12 analogue, the flown tracks of one scenario under the three modes.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hut_mj.mission.executor import MissionConfig, NAMES
+from hut_mj.mission.experiment import paired_stats
+from hut_mj.mission.run import MissionResult, check_config, fly_batch
+from hut_mj.outputs import save_figure, write_json
+
+#: First scenario seed of the mode experiment (held out: the executor was designed on 0-29 and
+#: 1000-1049, its mission figures are on 2000-2049, the operator models and the arbiter's
+#: rules were shaped on 2000-2005 and 3000-3044).
+MODES_SEED = 4000
+ORDER = ("following", "autonomous", "mixed")  # as the paper's Fig. 13
+
+
+def run(operators: int = 15, episodes: int = 3, seed: int = MODES_SEED, config: MissionConfig | None = None,
+        random_events: bool = True, out_dir: str | Path = "out/modes", progress: bool = True) -> dict[str, Any]:
+    """Fly every operator in every mode on the same scenarios; write ``modes.json`` and the PNGs.
+
+    Args:
+        operators: Simulated operators (the population's size; the paper had 15 participants).
+        episodes: Scenarios each operator flies per mode (operator o's are seeds
+            ``seed + o * episodes`` on).
+        seed: First scenario seed; the population is drawn from it too.
+        config: Router, follower, veto window (its mode is set per mission).
+        random_events: With the scenarios' random emergent events (the paper's mission had them).
+        out_dir: Output directory.
+        progress: Progress bars.
+
+    Returns:
+        The figures (also in ``modes.json``).
+
+    Raises:
+        ValueError: fewer than 1 operator or episode, a negative seed, a bad configuration.
+    """
+    for name, value, least in (("--operators", operators, 1), ("--episodes", episodes, 1), ("--seed", seed, 0)):
+        if not isinstance(value, int) or value < least:
+            raise ValueError(f"{name} must be an integer >= {least}, got {value!r}")
+    config = check_config(config or MissionConfig())
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out} is a file; give a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    people, pairs, seeds = design(operators, episodes, seed)
+    results: dict[str, list[MissionResult]] = {}
+    for mode in ORDER:
+        results[mode] = fly_batch(seeds, config, random_events=random_events, progress=progress,
+                                  operators=crew(people, pairs, seed), modes=[mode] * len(seeds))
+    figures = _figures(results, people, pairs, seeds, config, random_events)
+    write_json(out / "modes.json", figures)
+    plot(results, pairs, episodes, out / "modes.png")
+    plot_tracks(results, out / "modes_tracks.png")
+    return figures
+
+
+def design(operators: int, episodes: int, seed: int):
+    """The experiment's missions: the population, the (operator, episode) pairs and the scenario
+    seed of each (operator o's episode e is scenario ``seed + o * episodes + e``)."""
+    from hut_mj.mission.operators import population
+
+    people = population(operators, seed)
+    pairs = [(o, e) for o in range(operators) for e in range(episodes)]
+    return people, pairs, [seed + o * episodes + e for o, e in pairs]
+
+
+def crew(people, pairs, seed: int) -> list:
+    """One fresh operator per mission, reset with the mission's own seed (the same in every mode)."""
+    out = []
+    for o, e in pairs:
+        operator = copy.deepcopy(people[o])
+        operator.reset(seed * 1000 + o * 100 + e)
+        out.append(operator)
+    return out
+
+
+def _summary(results: list[MissionResult]) -> dict[str, Any]:
+    n = len(results)
+    success = np.array([r.success for r in results], float)
+    times = np.array([r.mission_time for r in results if r.success])
+    mav = [r.security_min.get("MAV", math.nan) for r in results]
+    return {
+        "missions": n, "successes": int(success.sum()), "success_rate": float(success.mean()),
+        "success_rate_se": float(math.sqrt(success.mean() * (1 - success.mean()) / n)),
+        "time_successful": {"mean": float(times.mean()) if times.size else None,
+                            "std": float(times.std()) if times.size else None},
+        "missiles": {"mean": float(np.mean([r.missiles_fired for r in results])),
+                     "std": float(np.std([r.missiles_fired for r in results]))},
+        "lost": float(np.mean([len(r.lost) for r in results])),
+        "mav_lost": int(sum("MAV" in r.lost for r in results)),
+        "vetoes": float(np.mean([r.vetoes for r in results])),
+        "alerts": float(np.mean([r.alerts for r in results])),
+        "commands": float(np.mean([r.commands for r in results])),
+        "arbitration": {key: float(np.mean([r.arbitration.get(key, 0.0) for r in results]))
+                        for key in ("announced", "run_after_window", "run_early", "vetoed", "held", "waited_seconds",
+                                    "late_vetoes")},
+        "mav_security_min": float(np.nanmean(mav)),
+        "ends": {end: sum(r.end == end for r in results) for end in sorted({r.end for r in results})},
+    }
+
+
+def _paired(a: list[MissionResult], b: list[MissionResult], key) -> dict[str, float]:
+    return paired_stats([key(x) - key(y) for x, y in zip(a, b)])
+
+
+def _figures(results, people, pairs, seeds, config, random_events) -> dict[str, Any]:
+    paired = {}
+    for a, b in (("mixed", "autonomous"), ("mixed", "following"), ("autonomous", "following")):
+        paired[f"{a} - {b}"] = {
+            "success": _paired(results[a], results[b], lambda r: float(r.success)),
+            "time_both_successful": _time_pairs(results[a], results[b]),
+            "missiles": _paired(results[a], results[b], lambda r: float(r.missiles_fired)),
+        }
+    episodes = max(e for _, e in pairs) + 1
+    failures = {mode: [sum(not r.success for (o, e), r in zip(pairs, results[mode]) if e == k) for k in range(episodes)]
+                for mode in ORDER}
+    presets = sorted({p.preset for p in people})
+    by_preset = {preset: {mode: _summary([r for (o, _), r in zip(pairs, results[mode]) if people[o].preset == preset])
+                          for mode in ORDER} for preset in presets}
+    return {
+        "operators": [p.name for p in people], "episodes": episodes, "scenario_seeds": sorted(set(seeds)),
+        "by_preset": by_preset,
+        "random_events": random_events, "router": config.router, "follower": config.follower,
+        "veto_window": config.veto_window, "modes": {mode: _summary(results[mode]) for mode in ORDER},
+        "failures_by_episode": failures, "paired": paired,
+        "per_mission": {mode: [dict(r.to_dict(log=False), operator=people[o].name, episode=e)
+                               for (o, e), r in zip(pairs, results[mode])] for mode in ORDER},
+    }
+
+
+def _time_pairs(a: list[MissionResult], b: list[MissionResult]) -> dict[str, float]:
+    """Mission time of ``a`` minus ``b`` over the missions both accomplished."""
+    return paired_stats([x.mission_time - y.mission_time for x, y in zip(a, b) if x.success and y.success])
+
+
+def plot(results: dict[str, list[MissionResult]], pairs, episodes: int, path: Path) -> Path:
+    """Fig. 13's panels: (a)-(c) mission times per mode (success filled, failure hollow), (d)
+    failures by episode, (e)-(g) missiles used, (h) the MAV's security state over time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot
+
+    colours = {"following": "#c05621", "autonomous": "#2b6cb0", "mixed": "#2f855a"}
+    figure, axes = pyplot.subplots(2, 4, figsize=(18, 8), dpi=100)
+    try:
+        for k, mode in enumerate(ORDER):
+            ax = axes[0, k]
+            rs = results[mode]
+            xs = np.arange(1, len(rs) + 1)
+            times = np.array([r.mission_time for r in rs])
+            ok = np.array([r.success for r in rs])
+            ax.scatter(xs[ok], times[ok], color=colours[mode], label="success")
+            ax.scatter(xs[~ok], times[~ok], facecolors="none", edgecolors=colours[mode], label="failure")
+            if ok.any():
+                ax.axhline(times[ok].mean(), color=colours[mode], ls="--", lw=1)
+            ax.set_title(f"({'abc'[k]}) {mode}: {ok.sum()}/{len(rs)} successes"
+                         + (f", {times[ok].mean():.0f} s" if ok.any() else ""), fontsize=10)
+            ax.set_xlabel("mission")
+            ax.set_ylabel("mission time (s)")
+            ax.legend(fontsize=8)
+        ax = axes[0, 3]
+        for mode in ORDER:
+            fails = [sum(not r.success for (o, e), r in zip(pairs, results[mode]) if e == j) for j in range(episodes)]
+            ax.plot(np.arange(1, episodes + 1), fails, marker="o", color=colours[mode], label=mode)
+        ax.set_title("(d) failures by episode", fontsize=10)
+        ax.set_xlabel("episode")
+        ax.set_ylabel("failures (all operators)")
+        ax.legend(fontsize=8)
+        for k, mode in enumerate(ORDER):
+            ax = axes[1, k]
+            missiles = [r.missiles_fired for r in results[mode]]
+            ax.hist(missiles, bins=np.arange(-0.5, 11.5, 1.0), color=colours[mode])
+            ax.set_title(f"({'efg'[k]}) {mode}: missiles used, mean {np.mean(missiles):.2f}", fontsize=10)
+            ax.set_xlabel("missiles fired (of 6 the armed aircraft carry)")
+        ax = axes[1, 3]
+        for mode in ORDER:
+            series = [r.security[:, NAMES.index("MAV")] for r in results[mode] if len(r.security)]
+            if not series:
+                continue
+            length = max(len(s) for s in series)
+            padded = np.full((len(series), length), np.nan)
+            for i, s in enumerate(series):
+                padded[i, :len(s)] = s
+            ax.plot(np.arange(length), np.nanmean(padded, axis=0), color=colours[mode], label=mode)
+        ax.set_title("(h) MAV security state (mean over missions)", fontsize=10)
+        ax.set_xlabel("mission time (s)")
+        ax.set_ylabel("security state (0-100)")
+        ax.legend(fontsize=8)
+        figure.tight_layout()
+        save_figure(figure, path)
+    finally:
+        pyplot.close(figure)
+    return path
+
+
+def plot_tracks(results: dict[str, list[MissionResult]], path: Path) -> Path:
+    """Fig. 12's analogue: the flown tracks of the first scenario (first operator) per mode."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot
+
+    from hut_mj import situation
+    from hut_mj.suite import mission as mission_suite
+    from planner.render import agent_colours
+
+    figure, axes = pyplot.subplots(1, 3, figsize=(18, 6.2), dpi=100)
+    try:
+        colours = agent_colours(NAMES)
+        for ax, mode in zip(axes, ORDER):
+            r = results[mode][0]
+            units = mission_suite.units_from_observation(r.units, alive_only=False)
+            points = np.concatenate([r.tracks[..., :2].reshape(-1, 2), r.task_locations, [[0.0, 0.0]]])
+            lo, hi = points.min(axis=0) - 1000.0, points.max(axis=0) + 1000.0
+            side = float(max(hi - lo))
+            frame = situation.MapFrame(tuple((lo + hi) / 2), side, 160)
+            extent = (frame.centre[0] - side / 2, frame.centre[0] + side / 2,
+                      frame.centre[1] - side / 2, frame.centre[1] + side / 2)
+            ax.imshow(situation.threat_image(units, frame) / 255.0, extent=extent, origin="upper", cmap="Reds",
+                      vmin=0, vmax=1, alpha=0.7)
+            for k, (x, y) in enumerate(r.task_locations):
+                ax.plot(x, y, marker="o", mfc="none", mec="black", ms=10)
+                ax.annotate(f"TL{k + 1}", (x, y), textcoords="offset points", xytext=(6, 6), fontsize=8)
+            for i, name in enumerate(NAMES):
+                alive = r.alive[:, i]
+                upto = int(np.argmin(alive)) if not alive.all() else len(alive)
+                ax.plot(r.tracks[:upto + 1, i, 0], r.tracks[:upto + 1, i, 1], color=colours[name], lw=1.3, label=name)
+            ax.set_aspect("equal")
+            ax.set_xlim(extent[0], extent[1])
+            ax.set_ylim(extent[2], extent[3])
+            ax.set_title(f"{mode}: {'success' if r.success else r.end} at {r.mission_time:.0f} s, "
+                         f"{r.missiles_fired} missiles, {r.vetoes} vetoes, {r.commands} commands", fontsize=9)
+            ax.legend(fontsize=7, loc="upper left")
+        figure.tight_layout()
+        save_figure(figure, path)
+    finally:
+        pyplot.close(figure)
+    return path
+
+
+def format_result(figures: dict[str, Any]) -> str:
+    """The experiment's figures as a text table."""
+    head = (f"{'mode':11} {'success':>12} {'time of successes (s)':>22} {'missiles':>9} {'lost':>5} {'vetoes':>7} "
+            f"{'alerts':>7} {'commands':>9} {'MAV security min':>17}")
+    lines = [head, "-" * len(head)]
+    for mode in ORDER:
+        s = figures["modes"][mode]
+        t = s["time_successful"]
+        time = "-" if t["mean"] is None else f"{t['mean']:.0f} +- {t['std']:.0f}"
+        lines.append(f"{mode:11} {s['successes']:>4}/{s['missions']:<4}{100 * s['success_rate']:3.0f}% {time:>22} "
+                     f"{s['missiles']['mean']:>9.2f} {s['lost']:>5.2f} {s['vetoes']:>7.2f} {s['alerts']:>7.2f} "
+                     f"{s['commands']:>9.2f} {s['mav_security_min']:>17.1f}")
+    for label, p in figures["paired"].items():
+        su, ti, mi = p["success"], p["time_both_successful"], p["missiles"]
+        time = "-" if ti["mean"] is None else f"{ti['mean']:+.1f} +- {ti['se']:.1f} s (n={ti['n']})"
+        lines.append(f"paired {label}: success {su['mean']:+.3f} +- {su['se']:.3f}; time where both succeeded {time}; "
+                     f"missiles {mi['mean']:+.2f} +- {mi['se']:.2f}")
+    for mode in ORDER:
+        a = figures["modes"][mode].get("arbitration", {})
+        if a.get("announced") or a.get("held"):
+            lines.append(f"{mode}, per mission: {a['announced']:.1f} announced ({a['run_after_window']:.1f} ran when "
+                         f"the window ran out, {a['run_early']:.1f} accepted or authorised, {a['vetoed']:.2f} vetoed, "
+                         f"{a['late_vetoes']:.2f} vetoes too late), {a['held']:.1f} held by the mode; announced "
+                         f"proposals waited {a['waited_seconds']:.0f} s in all")
+    lines.append("successes by preset (operators drawn around it): " + "; ".join(
+        f"{preset} " + ", ".join(f"{mode} {s['successes']}/{s['missions']}" for mode, s in modes.items())
+        for preset, modes in figures.get("by_preset", {}).items()))
+    lines.append(f"({len(figures['operators'])} operators x {figures['episodes']} episodes per mode, scenario seeds "
+                 f"{figures['scenario_seeds'][0]}-{figures['scenario_seeds'][-1]}, random events "
+                 f"{'on' if figures['random_events'] else 'off'}; veto window {figures['veto_window']:g} s)")
+    return "\n".join(lines)
+
