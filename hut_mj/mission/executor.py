@@ -62,7 +62,8 @@ from hut_mj import situation
 from hut_mj.mission.display import AircraftView, Display, TargetView
 from hut_mj.mission.security import SecurityTracker
 from hut_mj.mission.steer import loiter_radius
-from hut_mj.mission.world import BASE, LOITER_RADIUS, TEAM, TRANSIT_SPEED, MissionSnapshot, Progress, build_world
+from hut_mj.mission.world import (BASE, LOITER_RADIUS, PLACES, TARGETS, TEAM, TRANSIT_SPEED, MissionSnapshot, Progress,
+                                  build_world)
 from hut_mj.suite import mission as mission_suite
 from planner.arbiter import DEFAULT_VETO_WINDOW, DIRECTING, Arbiter, Command, Decision
 from planner.errors import PlannerError
@@ -358,8 +359,7 @@ class MissionRun:
         self.time = 0.0
         self.no_plan = False
         self.arbiter = Arbiter(self.config.mode, self.config.veto_window, aircraft=NAMES,
-                               places=tuple(f"TL{k + 1}" for k in range(mission_suite.AREAS)),
-                               targets=("CT1", "CT2"))
+                               places=PLACES, targets=TARGETS)
         self.overrides: dict[str, Override] = {}
         self.withdrawn: set[str] = set()  # sent home by the operator: no more tasks
         self.security = SecurityTracker(NAMES)

@@ -71,7 +71,7 @@ import numpy as np
 
 from hut_mj import situation
 from hut_mj.mission.display import Display
-from hut_mj.mission.world import TEAM
+from hut_mj.mission.world import PLACES, TARGETS, TEAM
 from hut_mj.outputs import write_atomic
 from hut_mj.suite import mission as mission_suite
 from planner.arbiter import COMMAND_KINDS, MODES, PROPOSAL_KINDS, Command, Proposal
@@ -79,12 +79,9 @@ from planner.arbiter import COMMAND_KINDS, MODES, PROPOSAL_KINDS, Command, Propo
 if TYPE_CHECKING:
     from hut_mj.mission.executor import Message
 
-#: The aircraft a command may direct.
+#: The aircraft a command may direct (the task locations a ``search`` and the targets a
+#: ``strike`` may name are ``hut_mj.mission.world.PLACES`` and ``TARGETS``).
 AIRCRAFT: tuple[str, ...] = tuple(name for name, _, _ in TEAM)
-#: The task locations a ``search`` may name.
-PLACES: tuple[str, ...] = tuple(f"TL{k + 1}" for k in range(mission_suite.AREAS))
-#: The critical targets a ``strike`` may name.
-TARGETS: tuple[str, ...] = ("CT1", "CT2")
 
 #: The keys each command kind needs in a script (besides ``time`` and ``kind``; ``source`` is
 #: optional everywhere).

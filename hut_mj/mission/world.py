@@ -35,6 +35,9 @@ BASE = "Base"
 #: The paper's team, (name, planner kind, formation).
 TEAM = (("MAV", "MAV", None), ("UAVz1", "UAV_Z", "Formation1"), ("UAVzd1", "UAV_ZD", "Formation1"),
         ("UAVz2", "UAV_Z", "Formation2"), ("UAVzd2", "UAV_ZD", "Formation2"))
+#: The task locations (``TL1``..) and the critical targets (``CT1``, ``CT2``) by name.
+PLACES: tuple[str, ...] = tuple(f"TL{k + 1}" for k in range(mission_suite.AREAS))
+TARGETS: tuple[str, ...] = ("CT1", "CT2")
 KIND_OF_AIRFRAME = {"mav": "MAV", "uav_z": "UAV_Z", "uav_zd": "UAV_ZD"}
 #: [design] Ground speed every aircraft flies between places, m/s: the suite's team speed,
 #: inside every airframe's band, so formations stay together.
