@@ -3,6 +3,9 @@
     hut mission [--seed S] [--events FILE | --random-events] [--router astar] [--follower cacer]
                 [--record FILE.html] [--out DIR] [--json]
                                                 plan, fly and replan one HUT mission
+    hut mission --replay LOG                    fly a console session again, check it is the same
+    hut console [--mode mixed] [--seed S] [--speed 1|2|4|8] [--host H] [--port P] [--token T]
+                                                fly a mission in real time, you the operator, in a browser
     hut experiment mission --seeds N            the planned mission against the heuristic
     hut demo [--plot FILE.png] [--json FILE]   fly the three airframes, report and plot
     hut fly AIRFRAME [--roll DEG] [--speed MPS] [--altitude M] [--schedule FILE] --duration S
@@ -239,6 +242,8 @@ def _mission(args: argparse.Namespace) -> int:
     from hut_mj.mission.run import check_config, fly
     from hut_mj.suite.events import load_events
 
+    if args.replay:
+        return _replay(args)
     # every input checked before anything flies
     if args.events and args.random_events:
         raise ValueError("give --events FILE or --random-events, not both")
@@ -282,6 +287,69 @@ def _mission(args: argparse.Namespace) -> int:
     return 0
 
 
+def _replay(args: argparse.Namespace) -> int:
+    from hut_mj.console.log import SessionLogError, replay
+
+    try:
+        report = replay(args.replay, progress=not (args.json or args.no_progress))
+    except SessionLogError as error:
+        raise ValueError(str(error)) from None
+    result, session = report.result, report.session
+    if args.json:
+        print(json.dumps({"log": str(session.path), "same": report.same, "same_messages": report.same_messages,
+                          "same_outcome": report.same_outcome, "difference": report.difference,
+                          "messages": len(session.messages), "commands": len(session.commands),
+                          "result": result.to_dict(log=False)}, indent=2))
+    else:
+        from hut_mj.mission.report import summary_table
+
+        print(summary_table(result))
+        what = f"{len(session.messages)} messages, {len(session.commands)} commands"
+        if report.same:
+            print(f"\nreplay of {session.path}: the same mission ({what}"
+                  + (", the same outcome)" if report.same_outcome else "; the log has no outcome line)"))
+        else:
+            print(f"\nreplay of {session.path} differs: {report.difference or 'the outcome differs'}", file=sys.stderr)
+    return 0 if report.same else 1
+
+
+def _console(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from hut_mj.console.server import needs_token, new_token, server, url
+    from hut_mj.console.session import ConsoleSession
+    from hut_mj.mission.executor import MissionConfig
+    from hut_mj.suite.events import load_events
+
+    if args.events and args.random_events:
+        raise ValueError("give --events FILE or --random-events, not both")
+    if args.events and not Path(args.events).is_file():
+        raise ValueError(f"--events {args.events}: no such file (give a .json or .toml events file)")
+    token = args.token
+    if token is not None and len(token) < 8:
+        raise ValueError("--token must be at least 8 characters (or leave it out to have one generated)")
+    if token is None and needs_token(args.host):
+        token = new_token()
+    events = load_events(args.events) if args.events else ()
+    config = MissionConfig(router=args.router, follower=args.follower, replan_nodes=args.replan_nodes,
+                           mode=args.mode, veto_window=args.veto_window)
+    session = ConsoleSession(args.seed, config, events=events, random_events=args.random_events,
+                             speed=args.speed, out=args.out, view_3d=not args.no_3d, paused=args.paused)
+    web = server(session, args.host, args.port, token)
+    print(f"hut console: mission {args.seed} in {args.mode} mode at x{args.speed}; it starts when the page connects")
+    print(f"open {url(args.host, args.port, token)}")
+    print(f"session log: {session.log.path} (replay: hut mission --replay {session.log.path}); Ctrl-C ends it",
+          flush=True)
+    web.run()
+    if session.result is not None:
+        print(f"mission {'accomplished' if session.result.success else 'ended: ' + session.result.end} at "
+              f"{session.result.mission_time:.0f} s; outputs in {args.out}/")
+    if session.error is not None:
+        print(f"hut: error: the mission stopped on {session.error}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def _build_plugin(args: argparse.Namespace) -> int:
     from hut_mj.aero import build
 
@@ -313,6 +381,13 @@ def _positive(text: str) -> int:
     value = _count(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
+    return value
+
+
+def _port(text: str) -> int:
+    value = _count(text)
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"a port is 1..65535, got {value}")
     return value
 
 
@@ -437,7 +512,31 @@ def parser() -> argparse.ArgumentParser:
     mission.add_argument("--json", action="store_true", help="print the result (with the log) as JSON")
     mission.add_argument("--no-svg", action="store_true", help="do not run Graphviz for the plan trees")
     mission.add_argument("--no-progress", action="store_true", help="no progress bar")
+    mission.add_argument("--replay", metavar="LOG",
+                         help="fly a console session log (session.jsonl) again and check it gives the same mission")
     mission.set_defaults(run=_mission)
+
+    console = sub.add_parser("console", help="fly one mission in real time with you as the operator, in a browser")
+    console.add_argument("--mode", default="mixed", choices=["autonomous", "following", "mixed"],
+                         help="starting mode (default mixed; the page switches it)")
+    console.add_argument("--seed", type=_count, default=0, help="scenario seed (default 0)")
+    console.add_argument("--events", metavar="FILE", help="emergent events (.json or .toml; see docs/mission.md)")
+    console.add_argument("--random-events", action="store_true", help="the scenario's seeded random events")
+    console.add_argument("--speed", type=int, default=1, choices=[1, 2, 4, 8], help="x real time (the page changes it)")
+    console.add_argument("--veto-window", type=_seconds, default=5.0, help="mixed mode's veto window, s (default 5)")
+    console.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1; any other needs "
+                                                             "a token)")
+    console.add_argument("--port", type=_port, default=8765, help="port (default 8765)")
+    console.add_argument("--token", help="the token every request must carry (default: none on 127.0.0.1, generated "
+                                         "on any other host)")
+    console.add_argument("--out", default="console_out", metavar="DIR",
+                         help="session log and, at the end, the mission's outputs (default console_out)")
+    console.add_argument("--paused", action="store_true", help="start paused (resume from the page)")
+    console.add_argument("--no-3d", action="store_true", help="no meshcat 3D view")
+    console.add_argument("--router", default="astar", help="path planner of the flights: astar, d3qn, straight")
+    console.add_argument("--follower", default="cacer", help="escorts' flocking follower")
+    console.add_argument("--replan-nodes", type=_positive, default=20_000, help="node bound of a replan")
+    console.set_defaults(run=_console)
 
     build = sub.add_parser("build-plugin", help="build the hut.aero MuJoCo plugin")
     build.add_argument("--force", action="store_true", help="rebuild even if cached")

@@ -392,6 +392,10 @@ class MissionRun:
         """
         obs = {k: np.asarray(v) for k, v in observation.items()}
         self.time = float(time)
+        due = getattr(self.operator, "due", None)
+        if due is not None:  # an operator that answers between decisions (a person at the console)
+            self.commands.extend(due(self.time))
+            self.commands.sort(key=lambda c: c.time)
         if self.previous is None:
             self._start_units = mission_suite.units_from_observation(obs["units"])
             self._adopt(self._plan(obs, "start"))

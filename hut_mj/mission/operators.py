@@ -163,6 +163,11 @@ class Operator(Protocol):
         """
 
 
+# An operator that answers between decisions (a person at the console, ``hut_mj.console``) may
+# also have ``due(time) -> list[Command]``: the runtime calls it at the start of every decision,
+# so what the person sent since the last one takes effect at this decision, time ``time``.
+
+
 # ----------------------------------------------------------------------------- scripts
 
 
@@ -223,8 +228,9 @@ def _check_value(key: str, value: Any, where: str, kind: str) -> str | None:
     return None
 
 
-def _entry_command(entry: Any, where: str) -> tuple[Command | None, list[str]]:
-    """One script entry as a command, or the list of what is wrong with it.
+def entry_command(entry: Any, where: str) -> tuple[Command | None, list[str]]:
+    """One script entry (or a command from the console's page) as a command, or the list of
+    what is wrong with it.
 
     Args:
         entry: The decoded JSON value.
@@ -345,7 +351,7 @@ def parse_entries(text: str, path: str | Path = "<script>") -> tuple[list[Comman
         entries = [(f"{path}: entry {index}", item) for index, item in enumerate(value)]
     commands: list[Command] = []
     for where, value in entries:
-        command, problems = _entry_command(value, where)
+        command, problems = entry_command(value, where)
         errors.extend(problems)
         if command is not None:
             commands.append(command)
@@ -423,7 +429,7 @@ def write_script(commands: Iterable[Command], path: str | Path) -> Path:
             errors.append(f"{path}: command {index}: must be a planner.arbiter.Command, got {type(command).__name__}")
             continue
         row = command.to_dict()
-        _, problems = _entry_command(row, f"{path}: command {index}")
+        _, problems = entry_command(row, f"{path}: command {index}")
         errors.extend(problems)
         rows.append(row)
     if errors:
@@ -496,7 +502,7 @@ class ScriptedOperator:
                 errors.append(f"{name}: command {index}: must be a planner.arbiter.Command, got "
                               f"{type(command).__name__}")
                 continue
-            errors.extend(_entry_command(command.to_dict(), f"{name}: command {index}")[1])
+            errors.extend(entry_command(command.to_dict(), f"{name}: command {index}")[1])
         if errors:
             raise ScriptError(errors)
         operator = cls.__new__(cls)
@@ -1582,7 +1588,7 @@ def make_operator(spec: str, seed: int = 0, lenient: bool = False) -> Operator:
 __all__ = [
     "AIRCRAFT", "PLACES", "TARGETS", "SCRIPT_KEYS", "PRESETS", "PRESET_ORDER", "REACTIONS", "JITTER",
     "Operator", "ScriptError", "ScriptedOperator", "SimulatedOperator", "OperatorParams", "Verdict",
-    "Judgement", "Reaction", "Shortcut", "parse_script", "parse_entries", "load_script", "write_script", "assess_proposal",
+    "Judgement", "Reaction", "Shortcut", "entry_command", "parse_script", "parse_entries", "load_script", "write_script", "assess_proposal",
     "parse_proposal", "escape_command", "hit_probability", "leg_risk", "dwell_risk", "lethal_threats",
     "place_threat", "label_place", "jittered", "population", "make_operator",
 ]

@@ -376,36 +376,99 @@ def fly(seed: int, config: MissionConfig | None = None, events: Sequence = (), r
 
 
 def _fly(seed, config, events, random_events, progress, on_decision, until, operator) -> MissionResult:
-    task_kwargs = {"random": seed, **_task_kwargs(events, random_events)}
-    env = suite.load("mission", "hut", task_kwargs=task_kwargs)
-    step = env.reset()
-    first = step.observation
-    schedule = env.task.core.event_schedule(0)
-    run, steering = MissionRun(config, operator=operator), Steering(config)
-    time, tracks, alive = 0.0, [first["aircraft"][:, :3].copy()], [first["aircraft"][:, _ALIVE] > 0.5]
-    bar = _bar(progress, env.task.core.time_limit, f"mission {seed}")
-    if on_decision is not None:
-        on_decision(env, time)
-    terminal = stopped = False
-    while not step.last():
-        orders = run.step(step.observation, time)
-        step = env.step(steering.action(orders, step.observation))
-        time += env.task.core.decision_interval
-        tracks.append(step.observation["aircraft"][:, :3].copy())
-        alive.append(step.observation["aircraft"][:, _ALIVE] > 0.5)
-        if on_decision is not None:
-            on_decision(env, time)
+    flight = Flight(seed, config, events, random_events, operator=operator, on_decision=on_decision)
+    bar = _bar(progress, flight.time_limit, f"mission {seed}")
+    stopped = False
+    while flight.advance():
         if bar is not None:
             bar.update(1)
-        terminal = step.last() and step.discount == 0.0
-        if _home(run, step.observation):
-            break
-        if until is not None and time >= until and not step.last():
+        if until is not None and flight.time >= until:
             stopped = True
             break
     if bar is not None:
         bar.close()
-    return _outcome(run, first, step.observation, time, terminal, seed, schedule, tracks, alive, stopped=stopped)
+    return flight.result(stopped=stopped)
+
+
+class Flight:
+    """One mission on the dm_control environment of ``mission/hut``, a decision at a time:
+    what :func:`fly` runs to the end, and what the console (``hut_mj.console``) paces in real
+    time.
+
+    Args:
+        seed, events, random_events, operator, on_decision: As for :func:`fly`.
+        config: How to fly it (checked by the caller, :func:`check_config`).
+
+    Attributes:
+        env: The environment.
+        run: The executor.
+        steering: The copy's steering.
+        time: Mission time of the current observation, s.
+        observation: The current observation.
+        orders: The orders of the last decision (one per aircraft).
+        over: The mission has ended (its last step, or the team home with nothing to plan).
+    """
+
+    def __init__(self, seed: int, config: MissionConfig, events: Sequence = (), random_events: bool = False,
+                 operator=None, on_decision: Callable[[Any, float], None] | None = None):
+        task_kwargs = {"random": seed, **_task_kwargs(events, random_events)}
+        self.seed = int(seed)
+        self.env = suite.load("mission", "hut", task_kwargs=task_kwargs)
+        self.timestep = self.env.reset()
+        self.first = self.timestep.observation
+        self.schedule = self.env.task.core.event_schedule(0)
+        self.run, self.steering = MissionRun(config, operator=operator), Steering(config)
+        self.time = 0.0
+        self.orders: list[Order] = []
+        self.tracks = [self.first["aircraft"][:, :3].copy()]
+        self.alive = [self.first["aircraft"][:, _ALIVE] > 0.5]
+        self.on_decision = on_decision
+        self.terminal = False
+        self.over = self.timestep.last()
+        if on_decision is not None:
+            on_decision(self.env, self.time)
+
+    @property
+    def observation(self):
+        return self.timestep.observation
+
+    @property
+    def time_limit(self) -> float:
+        """The mission's time limit, s."""
+        return float(self.env.task.core.time_limit)
+
+    @property
+    def decision_interval(self) -> float:
+        """Mission seconds between decisions."""
+        return float(self.env.task.core.decision_interval)
+
+    def advance(self) -> bool:
+        """Make one decision and fly it.
+
+        Returns:
+            Whether the mission goes on (False once it has ended; nothing more is flown).
+        """
+        if self.over:
+            return False
+        self.orders = self.run.step(self.timestep.observation, self.time)
+        self.timestep = self.env.step(self.steering.action(self.orders, self.timestep.observation))
+        self.time += self.env.task.core.decision_interval
+        self.tracks.append(self.timestep.observation["aircraft"][:, :3].copy())
+        self.alive.append(self.timestep.observation["aircraft"][:, _ALIVE] > 0.5)
+        if self.on_decision is not None:
+            self.on_decision(self.env, self.time)
+        self.terminal = self.timestep.last() and self.timestep.discount == 0.0
+        self.over = self.timestep.last() or _home(self.run, self.timestep.observation)
+        return not self.over
+
+    def result(self, stopped: bool = False) -> MissionResult:
+        """The outcome (call once, when the mission has ended or is stopped).
+
+        Args:
+            stopped: The mission was stopped before its end (its end is then ``stopped``).
+        """
+        return _outcome(self.run, self.first, self.timestep.observation, self.time, self.terminal, self.seed,
+                        self.schedule, self.tracks, self.alive, stopped=stopped and not self.over)
 
 
 def fly_batch(seeds: Sequence[int], config: MissionConfig | None = None, events: Sequence = (),

@@ -1,0 +1,212 @@
+"""What the console's page may send, checked before it reaches the mission.
+
+A message from the page is one JSON object. ``{"type": "command", "kind": ...}`` is an operator
+command with the keys of a script entry (``hut_mj.mission.operators.SCRIPT_KEYS``), less
+``time`` and ``source``: the console stamps the decision that takes it up and the source
+``console``. ``{"type": "control", "action": "pause" | "resume" | "speed", "value": ...}``
+paces the mission. Every other message is refused.
+
+:func:`parse_message` refuses, with the reason and its fix, malformed JSON, a message over
+:data:`MAX_MESSAGE_BYTES`, an unknown type, kind, key, aircraft, mode, place or target, a
+point off the map, a command for a lost aircraft and an answer to a proposal that is not open
+now. :class:`RateLimit` refuses a flood. What is refused never reaches the mission: the
+person sees the reason on the page and the session log keeps it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time as _time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from hut_mj.mission.display import Display
+from hut_mj.mission.operators import entry_command
+from planner.arbiter import Command
+
+#: The largest message the page may send, bytes.
+MAX_MESSAGE_BYTES = 4096
+#: The speeds the mission may run at, x real time.
+SPEEDS = (1, 2, 4, 8)
+CONTROL_ACTIONS = ("pause", "resume", "speed")
+#: [design] Margin of the map around the base, the task locations and the threat units' radar
+#: cover, m.
+MAP_MARGIN = 2000.0
+#: [design] Messages a page may send per second, sustained, and in a burst.
+RATE, BURST = 10.0, 20
+
+
+class Rejected(ValueError):
+    """A message from the page that cannot be used; the message says why and what to send."""
+
+
+@dataclass(frozen=True)
+class MapBounds:
+    """The square the console's map shows, m (a ``goto`` must fall inside it)."""
+
+    x0: float
+    x1: float
+    y0: float
+    y1: float
+
+    @classmethod
+    def of_scenario(cls, task_locations, units_obs) -> MapBounds:
+        """The map of a scenario: the base, the task locations and every unit's radar cover
+        (pop-up slots once they are active), with :data:`MAP_MARGIN`, made square.
+
+        Args:
+            task_locations: (4, 2) m.
+            units_obs: The mission's ``units`` observation (rows, 7).
+        """
+        units = np.asarray(units_obs, float)
+        active = units[:, 6] > 0.5
+        reach = units[active, 5:6]
+        points = np.concatenate([[[0.0, 0.0]], np.asarray(task_locations, float),
+                                 units[active, :2] - reach, units[active, :2] + reach])
+        lo, hi = points.min(axis=0) - MAP_MARGIN, points.max(axis=0) + MAP_MARGIN
+        centre, half = (lo + hi) / 2, float(max(hi - lo)) / 2
+        return cls(float(centre[0] - half), float(centre[0] + half), float(centre[1] - half),
+                   float(centre[1] + half))
+
+    def contains(self, x: float, y: float) -> bool:
+        return self.x0 <= x <= self.x1 and self.y0 <= y <= self.y1
+
+    def to_dict(self) -> dict[str, float]:
+        return {"x0": self.x0, "x1": self.x1, "y0": self.y0, "y1": self.y1}
+
+
+@dataclass(frozen=True)
+class Control:
+    """A pacing request from the page: ``pause``, ``resume`` or ``speed`` (``value`` x real
+    time, one of :data:`SPEEDS`)."""
+
+    action: str
+    value: int | None = None
+
+
+def _decode(text: str | bytes) -> Any:
+    size = len(text.encode() if isinstance(text, str) else text)
+    if size > MAX_MESSAGE_BYTES:
+        raise Rejected(f"message of {size} bytes refused: the console takes at most {MAX_MESSAGE_BYTES} bytes "
+                       "a message (one command each)")
+    try:
+        return json.loads(text)
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        where = f" at line {error.lineno} column {error.colno}" if isinstance(error, json.JSONDecodeError) else ""
+        raise Rejected(f"malformed JSON{where}: {getattr(error, 'msg', error)}; send one JSON object such as "
+                       '{"type": "command", "kind": "hold", "aircraft": "UAVz1"}') from None
+
+
+def parse_message(text: str | bytes, time: float, display: Display | None, bounds: MapBounds) -> Command | Control:
+    """One message of the page, checked against the display the person sees.
+
+    Args:
+        text: The raw message.
+        time: The mission time to stamp a command with (the decision that takes it up).
+        display: The display of the last decision (None before the first).
+        bounds: The map.
+
+    Returns:
+        The command (source ``console``) or the pacing request.
+
+    Raises:
+        Rejected: the message cannot be used (the reason, with what to send instead).
+    """
+    data = _decode(text)
+    if not isinstance(data, dict):
+        raise Rejected(f"a message must be a JSON object with a 'type' (command or control), got "
+                       f"{type(data).__name__}")
+    kind = data.get("type")
+    if kind == "control":
+        return _control(data)
+    if kind != "command":
+        raise Rejected(f"unknown message type {kind!r}; send type 'command' (an operator command) or "
+                       "'control' (pause, resume, speed)")
+    entry = {k: v for k, v in data.items() if k != "type"}
+    for key in ("time", "source"):
+        if key in entry:
+            raise Rejected(f"a command from the page may not set {key!r}: the console stamps the decision that "
+                           "takes it up and the source 'console'; leave it out")
+    command, errors = entry_command({**entry, "time": float(time), "source": "console"}, "command")
+    if errors:
+        raise Rejected("; ".join(errors))
+    _check_state(command, display, bounds)
+    return command
+
+
+def _control(data: Mapping[str, Any]) -> Control:
+    action = data.get("action")
+    if action not in CONTROL_ACTIONS:
+        raise Rejected(f"unknown control action {action!r}; use one of {', '.join(CONTROL_ACTIONS)}")
+    extra = set(data) - {"type", "action", "value"}
+    if extra:
+        raise Rejected(f"unknown key(s) {', '.join(sorted(map(str, extra)))} for a control; its keys are type, "
+                       "action and (for speed) value")
+    if action != "speed":
+        if "value" in data:
+            raise Rejected(f"a {action} takes no value")
+        return Control(action)
+    value = data.get("value")
+    if isinstance(value, bool) or value not in SPEEDS:
+        raise Rejected(f"speed must be one of {', '.join(map(str, SPEEDS))} (x real time), got {value!r}")
+    return Control("speed", int(value))
+
+
+def _check_state(command: Command, display: Display | None, bounds: MapBounds) -> None:
+    """What the display shows that the command contradicts."""
+    if command.kind == "goto" and not bounds.contains(command.x, command.y):
+        raise Rejected(f"({command.x:.0f}, {command.y:.0f}) m is off the map: a goto must fall inside x "
+                       f"{bounds.x0:.0f}..{bounds.x1:.0f} m and y {bounds.y0:.0f}..{bounds.y1:.0f} m")
+    if display is None:  # before the first decision: every aircraft is alive, nothing proposed yet
+        if command.proposal is not None:
+            raise Rejected(f"proposal {command.proposal} is not open: the mission has not made its first decision")
+        return
+    if command.aircraft is not None and not display.aircraft_named(command.aircraft).alive:
+        raise Rejected(f"{command.aircraft} is lost: it takes no more commands")
+    if command.proposal is not None:
+        open_now = {p.id: p for p in display.pending}
+        if command.proposal not in open_now:
+            raise Rejected(f"proposal {command.proposal} is not open (its window has closed or it was decided): "
+                           f"nothing to {command.kind}; open now: "
+                           + (", ".join(str(i) for i in sorted(open_now)) or "none"))
+
+
+class RateLimit:
+    """A token bucket per page: :data:`RATE` messages a second sustained, :data:`BURST` at
+    once; what comes faster is refused (and said once a second, not once a message).
+
+    Args:
+        rate: Messages per second.
+        burst: Bucket size.
+        clock: Seconds (monotonic).
+    """
+
+    def __init__(self, rate: float = RATE, burst: int = BURST, clock=_time.monotonic):
+        self.rate, self.burst, self.clock = float(rate), float(burst), clock
+        self.tokens = self.burst
+        self.last = clock()
+        self.refused = 0
+        self._said = -math.inf
+
+    def allow(self) -> bool:
+        """Whether the next message may pass."""
+        now = self.clock()
+        self.tokens = min(self.burst, self.tokens + (now - self.last) * self.rate)
+        self.last = now
+        if self.tokens >= 1.0:
+            self.tokens -= 1.0
+            return True
+        self.refused += 1
+        return False
+
+    def should_say(self) -> bool:
+        """Whether to tell the page about refused messages now (at most once a second)."""
+        now = self.clock()
+        if now - self._said >= 1.0:
+            self._said = now
+            return True
+        return False

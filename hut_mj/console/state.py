@@ -1,0 +1,192 @@
+"""What the console's page is sent: the scenario once, then the state of every decision.
+
+All of it is JSON-ready, built in the mission's thread after each decision from the
+:class:`~hut_mj.mission.run.Flight` and the :class:`~hut_mj.mission.display.Display` the
+operator saw, so the web server only ever passes on finished snapshots.
+
+Per aircraft the page shows the paper's figures (sec. 6.1): SAM- and radar-zone entries,
+altitude, score and security state. The paper gives no formula for the score; ours [design] is
+the mission suite's reward, credited to the aircraft it concerns: +10 for each critical target
+and +2 for each SAM site whose last missile it fired, -0.01 for each decision inside a SAM kill
+zone, -10 (a UAV) or -50 (the MAV) when it is lost.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from hut_mj.mission.display import Display
+from hut_mj.mission.executor import BASE, NAMES, Message, acting
+from hut_mj.mission.run import Flight
+from hut_mj.mission.world import TEAM
+from hut_mj.suite import mission as mission_suite
+from hut_mj.suite import threats
+from planner.render import agent_colours
+
+_ALIVE = 6
+_ARGUMENTS = re.compile(r"\((.*)\)")
+#: The suite's reward terms (``hut_mj.suite.mission``) as the score credits them.
+SCORE_TARGET, SCORE_SAM = mission_suite.TARGET_REWARD, mission_suite.SAM_REWARD
+SCORE_LOST = {"MAV": mission_suite.MAV_LOSS}
+SCORE_UAV_LOST, SCORE_IN_SAM_ZONE = mission_suite.UAV_LOSS, mission_suite.SAM_ZONE_COST
+
+
+class Scores:
+    """Every aircraft's score over the mission (see the module docstring)."""
+
+    def __init__(self) -> None:
+        self.score = {name: 0.0 for name in NAMES}
+        self._shooter: dict[int, str] = {}
+        self._lost: set[str] = set()
+
+    def update(self, messages: Sequence[Message], observation) -> dict[str, float]:
+        """Credit one decision: its new log messages and the observation after it.
+
+        Returns:
+            The scores now, by aircraft.
+        """
+        for message in messages:
+            unit = message.data.get("unit") if isinstance(message.data, dict) else None
+            if message.kind == "fire" and isinstance(unit, int):
+                self._shooter[unit] = message.agent
+            elif message.kind == "event" and isinstance(unit, int) and " destroyed" in message.text:
+                shooter = self._shooter.get(unit)
+                if shooter is not None:
+                    self.score[shooter] += SCORE_TARGET if unit < 2 else SCORE_SAM
+        aircraft, units = np.asarray(observation["aircraft"], float), np.asarray(observation["units"], float)
+        sams = units[(units[:, 2] == mission_suite.SAM) & (units[:, 3] > 0.5) & (units[:, 6] > 0.5)]
+        for i, name in enumerate(NAMES):
+            if aircraft[i, _ALIVE] < 0.5:
+                if name not in self._lost:
+                    self._lost.add(name)
+                    self.score[name] += SCORE_LOST.get(name, SCORE_UAV_LOST)
+                continue
+            if len(sams):
+                distance = np.hypot(*(sams[:, :2] - aircraft[i, :2]).T)
+                if np.any(distance <= threats.SAM_KILL_FRACTION * sams[:, 5]):
+                    self.score[name] += SCORE_IN_SAM_ZONE
+        return dict(self.score)
+
+
+def _finite(value: float) -> float | None:
+    return None if not math.isfinite(value) else float(value)
+
+
+def scenario(flight: Flight, bounds, veto_window: float) -> dict[str, Any]:
+    """What does not change over the mission: the team, the map, the task locations, timing."""
+    first = flight.first
+    return {
+        "seed": flight.seed,
+        "team": [{"name": name, "kind": kind, "formation": formation} for name, kind, formation in TEAM],
+        "colours": agent_colours(NAMES),
+        "bounds": bounds.to_dict(),
+        "task_locations": np.asarray(first["task_locations"], float).round(1).tolist(),
+        "base": [0.0, 0.0],
+        "decision_interval": flight.decision_interval,
+        "time_limit": flight.time_limit,
+        "veto_window": float(veto_window),
+    }
+
+
+def _places(label: str, display: Display) -> list[list[float]]:
+    match = _ARGUMENTS.search(label)
+    if match is None:
+        return []
+    out = []
+    for argument in (a.strip() for a in match.group(1).split(",")):
+        if argument in display.stations:
+            out.append([round(float(v), 1) for v in display.stations[argument]])
+        elif argument == BASE:
+            out.append([0.0, 0.0])
+    return out
+
+
+def routes(flight: Flight, display: Display) -> dict[str, dict[str, Any]]:
+    """Per aircraft: the leg it flies now (its position, the point its router steers to, the
+    goal) and the places its plan visits next."""
+    out = {}
+    for i, view in enumerate(display.aircraft):
+        if not view.alive:
+            continue
+        now: list[list[float]] = [[round(view.x, 1), round(view.y, 1)]]
+        order = flight.orders[i] if i < len(flight.orders) else None
+        mode = None if order is None else order.mode
+        if order is not None and order.mode in ("route", "direct"):
+            router = flight.steering.routers[i] if order.mode == "route" else flight.steering.direct
+            if order.key in router.keys:
+                sub = router.target(order.key)
+                if math.dist(sub, order.point) > 1.0:
+                    now.append([round(sub[0], 1), round(sub[1], 1)])
+            now.append([round(float(order.point[0]), 1), round(float(order.point[1]), 1)])
+        elif order is not None and order.mode == "loiter":
+            now.append([round(float(order.point[0]), 1), round(float(order.point[1]), 1)])
+        planned: list[list[float]] = []
+        for label in display.plan.get(view.name, ()):
+            for xy in _places(label, display):
+                if not planned or planned[-1] != xy:
+                    planned.append(xy)
+        out[view.name] = {"mode": mode, "now": now, "planned": planned}
+    return out
+
+
+def gantt(flight: Flight) -> list[dict[str, Any]]:
+    """Every action of the plans adopted so far: planned against executed."""
+    rows = []
+    for run in flight.run.runs:
+        rows.append({"plan": run.plan, "agents": list(acting(run.action)), "label": run.action.label,
+                     "planned": [round(run.planned_start, 2), round(run.planned_end, 2)],
+                     "start": run.start, "end": run.end, "status": run.status})
+    return rows
+
+
+def plans(flight: Flight) -> list[dict[str, Any]]:
+    """Every plan made: when, why, whether one was found and whether it was adopted."""
+    adopted = {run.plan for run in flight.run.runs}
+    return [{"index": k, "time": p.time, "trigger": p.trigger, "found": p.plan is not None,
+             "adopted": k in adopted, "makespan": None if p.plan is None else _finite(p.plan.makespan)}
+            for k, p in enumerate(flight.run.plans)]
+
+
+def decision(flight: Flight, display: Display, scores: dict[str, float]) -> dict[str, Any]:
+    """The state of one decision (what the page redraws)."""
+    units = np.asarray(flight.observation["units"], float)
+    aircraft = []
+    for view in display.aircraft:
+        aircraft.append({
+            "name": view.name, "kind": view.kind, "x": round(view.x, 1), "y": round(view.y, 1),
+            "altitude": round(view.altitude, 1), "course": round(math.degrees(view.course), 2),
+            "airspeed": round(view.airspeed, 2), "alive": view.alive, "missiles": view.missiles, "link": view.link,
+            "max_speed": _finite(view.max_speed), "security": round(view.security, 1),
+            "radar_entries": view.radar_entries, "sam_entries": view.sam_entries,
+            "score": round(scores.get(view.name, 0.0), 2), "doing": view.doing, "place": view.place})
+    rows = []
+    for row, u in enumerate(units):
+        if u[6] < 0.5:
+            continue
+        kind = {mission_suite.TARGET: "target", mission_suite.SAM: "sam", mission_suite.RADAR: "radar"}[int(u[2])]
+        rows.append({"row": row, "kind": kind, "name": f"CT{row + 1}" if row < 2 else f"U{row}",
+                     "x": round(float(u[0]), 1), "y": round(float(u[1]), 1), "alive": bool(u[3] > 0.5),
+                     "hits": int(u[4]), "radar": round(float(u[5]), 1),
+                     "kill": round(float(threats.SAM_KILL_FRACTION * u[5]), 1) if kind == "sam" else 0.0})
+    return {
+        "time": display.time, "mode": display.mode, "goals": display.goals,
+        "aircraft": aircraft, "units": rows,
+        "stations": {k: [round(float(v), 1) for v in xy] for k, xy in display.stations.items()},
+        "pending": [p.to_dict() for p in display.pending],
+        "routes": routes(flight, display), "gantt": gantt(flight), "plans": plans(flight),
+    }
+
+
+def threat_field(units_obs, bounds, size: int = 200) -> np.ndarray:
+    """(size, size) combined threat Ts of the living units on the map (row 0 north)."""
+    from hut_mj import situation
+
+    frame = situation.MapFrame(((bounds.x0 + bounds.x1) / 2, (bounds.y0 + bounds.y1) / 2), bounds.x1 - bounds.x0,
+                               size)
+    units = mission_suite.units_from_observation(units_obs)
+    return situation.combined_threat(frame.pixel_centres(), units)

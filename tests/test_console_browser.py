@@ -1,0 +1,195 @@
+"""The operator console end to end, in a real headless browser: Playwright for Python driving
+Debian's chromium (``executable_path``; no browser is downloaded).
+
+One mission (seed 0, started autonomous, 20 s veto window, x8) is flown by the console's server
+while the page is used as a person would: see the aircraft and the first messages, switch to
+mixed, veto a proposal inside its window, let the next one pass, send an aircraft to a clicked
+point and watch it turn. ``HUT_WRITE_FIGURES=1`` also writes the screenshot of the README
+(docs/figures/console.png; scripts/console_screenshot.sh).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import socket
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from hut_mj.console.server import server
+from hut_mj.console.session import ConsoleSession
+from hut_mj.mission.executor import MissionConfig
+
+TOKEN = "browser-test-token"
+ROOT = Path(__file__).resolve().parents[1]
+
+pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+
+
+def _chromium() -> str:
+    for name in (os.environ.get("HUT_CHROMIUM"), "chromium", "chromium-browser"):
+        if name and shutil.which(name):
+            return shutil.which(name)
+    if os.environ.get("CI"):
+        pytest.fail("no chromium: .ci/run installs Debian's chromium with apt")
+    pytest.skip("no chromium binary (Debian: apt-get install -y chromium; or set HUT_CHROMIUM)")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def console(tmp_path_factory):
+    out = tmp_path_factory.mktemp("console")
+    session = ConsoleSession(0, MissionConfig(mode="autonomous", veto_window=20.0), speed=8, out=out, view_3d=True)
+    port = _free_port()
+    web = server(session, "127.0.0.1", port, TOKEN)
+    thread = threading.Thread(target=web.run, daemon=True)
+    thread.start()
+    deadline = time.monotonic() + 30
+    while not web.started:
+        assert time.monotonic() < deadline, "the console's server did not start"
+        time.sleep(0.05)
+    yield session, f"http://127.0.0.1:{port}"
+    web.should_exit = True
+    thread.join(timeout=30)
+
+
+@pytest.fixture(scope="module")
+def page(console):
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=_chromium(), args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 1600, "height": 1100})
+        errors = []
+        page.on("pageerror", lambda error: errors.append(str(error)))
+        page.goto(f"{console[1]}/?token={TOKEN}")
+        yield page
+        assert not errors, errors
+        browser.close()
+
+
+def _state(page):
+    return page.evaluate("window.hut.state()")
+
+
+def _messages(page):
+    return page.evaluate("window.hut.messages()")
+
+
+def _decision(page, proposal_id):
+    for m in _messages(page):
+        if m["kind"] == "decision" and m["data"]["decision"]["proposal"]["id"] == proposal_id:
+            return m
+    return None
+
+
+def test_the_page_shows_the_aircraft_and_the_first_messages(page):
+    page.wait_for_selector("#aircraft tbody tr[data-course]", timeout=60_000)
+    assert page.locator("#aircraft tbody tr").count() == 5
+    page.wait_for_function("window.hut.messages().length > 0", timeout=60_000)
+    assert "planned" in page.locator("#messages .msg").first.inner_text()
+    assert page.locator("#modes button.active").inner_text() == "autonomous"
+    page.wait_for_function("document.getElementById('view3d').querySelector('iframe') !== null", timeout=30_000)
+
+
+def test_switch_to_mixed_then_veto_one_proposal_and_let_the_next_pass(page):
+    page.click("#modes button[data-mode=mixed]")
+    page.wait_for_function("window.hut.state().mode === 'mixed'", timeout=30_000)
+    # a proposal with most of its window ahead (20 s of mission time: 2.5 s here)
+    fresh = ("window.hut.state().pending.find(p => p.deadline !== null && "
+             "p.deadline - window.hut.state().time > 12)")
+    vetoed = page.wait_for_function(f"(() => {{ const p = {fresh}; return p ? p.id : null; }})()",
+                                    timeout=90_000).json_value()
+    page.locator(f".msg.proposal[data-proposal='{vetoed}'] button.veto").click()
+    page.wait_for_function(f"window.hut.messages().some(m => m.kind === 'decision' && "
+                           f"m.data.decision.proposal.id === {vetoed})", timeout=30_000)
+    decision = _decision(page, vetoed)
+    assert decision["data"]["decision"]["outcome"] == "vetoed", decision
+    assert "vetoed by the console" in decision["text"]
+    proposal = next(m["data"]["proposal"] for m in _messages(page)
+                    if m["kind"] == "proposal" and m["data"]["proposal"]["id"] == vetoed)
+    assert decision["time"] < proposal["deadline"]  # inside its window
+    # the next proposal: nobody answers, it runs when its window ends
+    page.wait_for_function(f"window.hut.state().pending.some(p => p.id > {vetoed})", timeout=90_000)
+    following = min(p["id"] for p in _state(page)["pending"] if p["id"] > vetoed)
+    page.wait_for_function(f"window.hut.messages().some(m => m.kind === 'decision' && "
+                           f"m.data.decision.proposal.id === {following})", timeout=60_000)
+    ran = _decision(page, following)
+    assert ran["data"]["decision"]["outcome"] == "run" and "no veto within the 20 s window" in ran["text"]
+    assert page.locator(f".msg.proposal[data-proposal='{following}'] button.veto").is_disabled()
+    # the vetoed one did not run: no decision ran it
+    assert all(not (m["kind"] == "decision" and m["data"]["decision"]["proposal"]["id"] == vetoed
+                    and m["data"]["decision"]["outcome"] == "run") for m in _messages(page))
+
+
+def test_an_aircraft_sent_to_a_clicked_point_turns_towards_it(page):
+    page.locator("#aircraft tr[data-name=UAVz1]").click()
+    assert page.locator("#selected").inner_text() == "UAVz1"
+    state = _state(page)
+    uav = next(a for a in state["aircraft"] if a["name"] == "UAVz1")
+    course = math.radians(uav["course"])
+    bounds = page.evaluate("window.hut.scenario().bounds")
+    goal = None
+    for side in (math.pi / 2, -math.pi / 2):  # a point square to its course, on the map
+        x, y = uav["x"] + 3000 * math.cos(course + side), uav["y"] + 3000 * math.sin(course + side)
+        if bounds["x0"] < x < bounds["x1"] and bounds["y0"] < y < bounds["y1"]:
+            goal = (x, y)
+            break
+    assert goal is not None
+    px, py = page.evaluate(f"window.hut.clientPoint({goal[0]}, {goal[1]})")
+    page.mouse.click(px, py)
+    page.wait_for_function("window.hut.messages().some(m => m.kind === 'command' && m.data.command.kind === 'goto' "
+                           "&& m.data.outcome === 'accepted')", timeout=30_000)
+
+    def turned() -> float:
+        now = next(a for a in _state(page)["aircraft"] if a["name"] == "UAVz1")["course"]
+        return abs((now - uav["course"] + 180.0) % 360.0 - 180.0)
+
+    deadline = time.monotonic() + 30
+    while turned() < 45.0:
+        assert time.monotonic() < deadline, f"UAVz1 turned only {turned():.0f} deg towards the clicked point"
+        page.wait_for_timeout(200)
+    now = next(a for a in _state(page)["aircraft"] if a["name"] == "UAVz1")
+    bearing = math.atan2(goal[1] - now["y"], goal[0] - now["x"])
+    off = abs((math.degrees(bearing) - now["course"] + 180.0) % 360.0 - 180.0)
+    assert off < abs((math.degrees(bearing) - uav["course"] + 180.0) % 360.0 - 180.0)  # now more towards it
+
+
+def test_bad_commands_are_refused_on_the_page_and_the_mission_goes_on(page):
+    before = _state(page)["time"]
+    page.evaluate("window.hut.sendRaw('{bad')")
+    page.evaluate("window.hut.send({type: 'command', kind: 'goto', aircraft: 'UAVz1', x: 1e9, y: 0})")
+    page.evaluate("window.hut.send({type: 'command', kind: 'veto', proposal: 100000})")
+    for reason in ("malformed JSON", "off the map", "proposal 100000 is not open"):
+        page.locator("#messages .msg.refused", has_text=reason).wait_for(timeout=10_000)
+    page.wait_for_function("window.hut.state().time > %f + 3" % before, timeout=30_000)
+    assert not _state(page)["error"]
+
+
+def test_the_screenshot_and_the_token(console, page, tmp_path):
+    import httpx
+    from websockets.exceptions import InvalidStatus
+    from websockets.sync.client import connect
+
+    base = console[1]
+    page.wait_for_timeout(1500)
+    target = ROOT / "docs" / "figures" / "console.png" if os.environ.get("HUT_WRITE_FIGURES") else tmp_path / "c.png"
+    page.screenshot(path=str(target))
+    assert target.stat().st_size > 50_000
+    assert httpx.get(f"{base}/").status_code == 403
+    assert httpx.get(f"{base}/api/state").status_code == 403
+    assert httpx.get(f"{base}/?token={TOKEN}").status_code == 200
+    with pytest.raises(InvalidStatus) as refused:
+        connect(base.replace("http", "ws") + "/ws")
+    assert refused.value.response.status_code == 403
+    with connect(base.replace("http", "ws") + f"/ws?token={TOKEN}") as ws:
+        assert '"type": "init"' in ws.recv(timeout=10)
