@@ -240,16 +240,11 @@ def _mission(args: argparse.Namespace) -> int:
     from hut_mj.mission.executor import MissionConfig
     from hut_mj.mission.report import Recorder, summary_table, write_mission_outputs
     from hut_mj.mission.run import check_config, fly
-    from hut_mj.suite.events import load_events
 
     if args.replay:
         return _replay(args)
     # every input checked before anything flies
-    if args.events and args.random_events:
-        raise ValueError("give --events FILE or --random-events, not both")
-    if args.events and not Path(args.events).is_file():
-        raise ValueError(f"--events {args.events}: no such file (give a .json or .toml events file)")
-    events = load_events(args.events) if args.events else ()
+    events = _events(args)
     config = check_config(MissionConfig(router=args.router, follower=args.follower,
                                         replan_nodes=args.replan_nodes, mode=args.mode,
                                         veto_window=args.veto_window))
@@ -287,6 +282,19 @@ def _mission(args: argparse.Namespace) -> int:
     return 0
 
 
+def _events(args: argparse.Namespace) -> tuple:
+    """The events of ``--events FILE`` (checked), none with ``--random-events``."""
+    from pathlib import Path
+
+    from hut_mj.suite.events import load_events
+
+    if args.events and args.random_events:
+        raise ValueError("give --events FILE or --random-events, not both")
+    if args.events and not Path(args.events).is_file():
+        raise ValueError(f"--events {args.events}: no such file (give a .json or .toml events file)")
+    return load_events(args.events) if args.events else ()
+
+
 def _replay(args: argparse.Namespace) -> int:
     from hut_mj.console.log import SessionLogError, replay
 
@@ -314,23 +322,25 @@ def _replay(args: argparse.Namespace) -> int:
 
 
 def _console(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from hut_mj.console.server import needs_token, new_token, server, url
     from hut_mj.console.session import ConsoleSession
     from hut_mj.mission.executor import MissionConfig
-    from hut_mj.suite.events import load_events
 
-    if args.events and args.random_events:
-        raise ValueError("give --events FILE or --random-events, not both")
-    if args.events and not Path(args.events).is_file():
-        raise ValueError(f"--events {args.events}: no such file (give a .json or .toml events file)")
     token = args.token
     if token is not None and len(token) < 8:
         raise ValueError("--token must be at least 8 characters (or leave it out to have one generated)")
     if token is None and needs_token(args.host):
         token = new_token()
-    events = load_events(args.events) if args.events else ()
+    import socket
+
+    try:  # the address is free, before the mission is built
+        with socket.socket(socket.AF_INET6 if ":" in args.host else socket.AF_INET) as probe:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            probe.bind((args.host, args.port))
+    except OSError as error:
+        raise ValueError(f"cannot serve on {args.host}:{args.port} ({error.strerror}); give another --port or "
+                         "--host") from None
+    events = _events(args)
     config = MissionConfig(router=args.router, follower=args.follower, replan_nodes=args.replan_nodes,
                            mode=args.mode, veto_window=args.veto_window)
     session = ConsoleSession(args.seed, config, events=events, random_events=args.random_events,
@@ -341,6 +351,8 @@ def _console(args: argparse.Namespace) -> int:
     print(f"session log: {session.log.path} (replay: hut mission --replay {session.log.path}); Ctrl-C ends it",
           flush=True)
     web.run()
+    if session.result is not None and session.outputs is None:  # stopped before its end (Ctrl-C)
+        session.write_outputs()
     if session.result is not None:
         print(f"mission {'accomplished' if session.result.success else 'ended: ' + session.result.end} at "
               f"{session.result.mission_time:.0f} s; outputs in {args.out}/")

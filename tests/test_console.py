@@ -206,3 +206,18 @@ def test_hut_mission_replay_says_whether_the_mission_is_the_same(flown, tmp_path
     assert "the same mission" in capsys.readouterr().out
     assert main(["mission", "--replay", str(tmp_path / "none.jsonl")]) == 2
     assert "no such session log" in capsys.readouterr().err
+
+
+def test_hut_console_refuses_bad_input_before_it_builds_the_mission(capsys):
+    import socket
+
+    from hut_mj.cli import main
+
+    assert main(["console", "--token", "short"]) == 2
+    assert "--token must be at least 8 characters" in capsys.readouterr().err
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        assert main(["console", "--port", str(port), "--no-3d"]) == 2
+    assert f"cannot serve on 127.0.0.1:{port}" in capsys.readouterr().err

@@ -101,6 +101,20 @@ def test_the_page_shows_the_aircraft_and_the_first_messages(page):
     page.wait_for_function("document.getElementById('view3d').querySelector('iframe') !== null", timeout=30_000)
 
 
+def test_pause_stops_the_mission_clock_and_resume_restarts_it(page):
+    page.click("#pause")
+    page.wait_for_function("window.hut.state().paused === true", timeout=10_000)
+    held = _state(page)["time"]
+    page.wait_for_timeout(1500)  # 12 decisions at x8, were it running
+    assert _state(page)["time"] <= held + 1.0 and page.locator("#pause").inner_text() == "resume"
+    page.select_option("#speed", "4")
+    page.wait_for_function("window.hut.state().speed === 4", timeout=10_000)
+    page.click("#pause")
+    page.wait_for_function(f"window.hut.state().time > {held} + 3", timeout=20_000)
+    page.select_option("#speed", "8")
+    page.wait_for_function("window.hut.state().speed === 8", timeout=10_000)
+
+
 def test_switch_to_mixed_then_veto_one_proposal_and_let_the_next_pass(page):
     page.click("#modes button[data-mode=mixed]")
     page.wait_for_function("window.hut.state().mode === 'mixed'", timeout=30_000)
