@@ -13,7 +13,7 @@ State (x, y, heading, roll, roll_rate, speed), input (roll setpoint, speed setpo
 omega, zeta and tau are identified per airframe from closed-loop flights of the real MuJoCo
 aircraft under ``control.autopilot`` (random roll and speed steps, altitude held) with scipy
 least squares, and stored with the airframe in ``models/reduced/<airframe>.json``
-(``hut identify`` re-identifies them). The model is available in NumPy (vectorised, RK4) and
+(``hut identify --install`` re-identifies them). The model is available in NumPy (vectorised, RK4) and
 as CasADi expressions for the MPC.
 """
 
@@ -69,18 +69,18 @@ def load_params(airframe: str) -> ReducedParams:
     """The stored parameters of ``airframe``.
 
     Raises:
-        FileNotFoundError: not identified yet (run ``hut identify AIRFRAME``).
+        FileNotFoundError: not identified yet (run ``hut identify --install AIRFRAME``).
         ValueError: a malformed file.
     """
     path = params_path(airframe)
     if not path.is_file():
-        raise FileNotFoundError(f"{path} is missing: run `hut identify {airframe}`")
+        raise FileNotFoundError(f"{path} is missing: run `hut identify --install {airframe}`")
     try:
         raw = json.loads(path.read_text())
         return ReducedParams(**raw)
     except (json.JSONDecodeError, TypeError) as error:
         raise ValueError(f"{path} is not a reduced-model file ({error}); "
-                         f"regenerate it with `hut identify {airframe}`") from None
+                         f"regenerate it with `hut identify --install {airframe}`") from None
 
 
 # ----------------------------------------------------------------------------- NumPy model

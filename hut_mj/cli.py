@@ -94,9 +94,15 @@ def _identify(args: argparse.Namespace) -> int:
     from control import reduced
     from hut_mj.airframes import AIRFRAMES
 
+    from pathlib import Path
+
+    for name in args.airframes or AIRFRAMES:
+        if name not in AIRFRAMES:
+            raise ValueError(f"unknown airframe {name!r}; choose from {', '.join(AIRFRAMES)}")
     for name in args.airframes or AIRFRAMES:
         params = reduced.identify(name, duration=args.duration, seed=args.seed)
-        path = params.save()
+        # the package's own models are replaced only when asked (--install)
+        path = params.save(None if args.install else Path(args.out) / f"{name}.json")
         errors = reduced.prediction_errors(params, seed=args.seed + 1)
         print(f"{name}: omega {params.roll_omega:.3f} rad/s, zeta {params.roll_zeta:.3f}, "
               f"tau {params.speed_tau:.3f} s (fit rms roll {params.roll_rmse_deg:.2f} deg, "
@@ -159,9 +165,24 @@ def _train(args: argparse.Namespace) -> int:
             setattr(config, key, value)
     run_dir = args.run_dir or (f"runs/{'reproduce-' if args.reproduce else ''}{algo}"
                                f"-seed{config.seed}")
+    from pathlib import Path
+
+    if (Path(run_dir) / "checkpoint.pt").exists() and not (args.resume or args.force):
+        raise ValueError(f"{run_dir} holds a run already (checkpoint.pt): go on with it with --resume "
+                         f"{Path(run_dir) / 'checkpoint.pt'}, or give --force to start it over, or another --run-dir")
+    if config.episodes % config.num_envs:
+        rounded = -(-config.episodes // config.num_envs) * config.num_envs
+        print(f"note: the {config.num_envs} copies end their episodes together, so training runs {rounded} "
+              f"episodes for --episodes {config.episodes}", file=sys.stderr)
     trainer = train.train_flocking if args.domain == "flocking" else train.train_pathplan
-    summary = trainer(algo, config, run_dir, resume=args.resume, progress=not args.no_progress,
-                      threads=args.threads)
+    try:
+        summary = trainer(algo, config, run_dir, resume=args.resume, progress=not args.no_progress,
+                          threads=args.threads)
+    except train.TrainingInterrupted as stop:
+        print(f"\n{stop.signal}: stopped after {stop.episodes} episodes; checkpoint written to {stop.checkpoint}\n"
+              f"go on with: hut train {args.domain} --algo {algo} --run-dir {run_dir} --resume {stop.checkpoint}",
+              file=sys.stderr)
+        return 130
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -183,6 +204,12 @@ def _train(args: argparse.Namespace) -> int:
 
 def _experiment(args: argparse.Namespace) -> int:
     out = args.out or f"out/{args.name}"
+    if args.out is None:  # the default (a given --out was checked when parsed)
+        from hut_mj.outputs import directory_problem
+
+        problem = directory_problem(out)
+        if problem is not None:
+            raise ValueError(f"the default output directory: {problem}; give --out DIR")
     if args.name == "modes":
         from hut_mj.mission import modes
         from hut_mj.mission.executor import MissionConfig
@@ -252,15 +279,7 @@ def _mission(args: argparse.Namespace) -> int:
 
     operator = make_operator(args.operator, lenient=args.lenient_script)
     operator.reset(args.seed)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {out} is a file; give a directory for the mission's outputs")
-    if args.record:
-        record = Path(args.record)
-        if record.suffix != ".html":
-            raise ValueError(f"--record {record}: give a .html file")
-        if record.is_dir() or not record.parent.is_dir():
-            raise ValueError(f"--record {record}: its directory {record.parent} does not exist")
+    out = Path(args.out)  # --out and --record were checked when parsed
     recorder = Recorder(live=False) if args.record else None
     try:
         result = fly(args.seed, config, events=events, random_events=args.random_events,
@@ -403,45 +422,101 @@ def _port(text: str) -> int:
     return value
 
 
+def _number(low: float | None = None, high: float | None = None, above: bool = False, unit: str = ""):
+    """An argparse type: a finite number in [low, high] (``above``: strictly above ``low``)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        bounds = (f"> {low:g}" if above else f">= {low:g}") if low is not None else ""
+        bounds += (" and " if bounds and high is not None else "") + (f"<= {high:g}" if high is not None else "")
+        wanted = f"a finite number{' ' + bounds if bounds else ''}{' ' + unit if unit else ''}"
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be {wanted}, got {text}")
+        if low is not None and (value <= low if above else value < low):
+            raise argparse.ArgumentTypeError(f"must be {wanted}, got {text}")
+        if high is not None and value > high:
+            raise argparse.ArgumentTypeError(f"must be {wanted}, got {text}")
+        return value
+
+    return parse
+
+
+#: [design] The longest flight one ``hut fly`` / ``hut demo`` / ``hut identify`` command flies, s.
+MAX_FLIGHT = 3600.0
+
+
+def _file(*suffixes: str):
+    """An argparse type: a file to write, checked before any work (``hut_mj.outputs``)."""
+
+    def parse(text: str) -> str:
+        from hut_mj.outputs import file_problem
+
+        problem = file_problem(text, suffixes)
+        if problem is not None:
+            raise argparse.ArgumentTypeError(problem)
+        return text
+
+    return parse
+
+
+def _directory(text: str) -> str:
+    """An argparse type: a directory to write into (created if missing), checked first."""
+    from hut_mj.outputs import directory_problem
+
+    problem = directory_problem(text)
+    if problem is not None:
+        raise argparse.ArgumentTypeError(problem)
+    return text
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="hut", description=__doc__.split("\n\n")[0],
                                 epilog="also: `hut plan --help`, `hut bench planner --help`")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     demo = sub.add_parser("demo", help="fly the three airframes and compare with flight mechanics")
-    demo.add_argument("--plot", metavar="FILE.png", help="write a plot of the flights")
-    demo.add_argument("--json", metavar="FILE", help="write the figures as JSON")
-    demo.add_argument("--duration", type=float, default=60.0, help="level-flight seconds")
-    demo.add_argument("--bank", type=float, default=30.0, help="turn bank angle, degrees")
+    demo.add_argument("--plot", metavar="FILE.png", type=_file(".png"), help="write a plot of the flights")
+    demo.add_argument("--json", metavar="FILE", type=_file(), help="write the figures as JSON")
+    demo.add_argument("--duration", type=_number(0, MAX_FLIGHT, above=True, unit="s"), default=60.0, help="level-flight seconds")
+    demo.add_argument("--bank", type=_number(0, 45, above=True, unit="degrees (the autopilot banks at most 45)"), default=30.0, help="turn bank angle, degrees")
     demo.set_defaults(run=_demo)
 
     fly = sub.add_parser("fly", help="fly one airframe under the autopilot")
     fly.add_argument("airframe", choices=["mav", "uav_z", "uav_zd"])
-    fly.add_argument("--roll", type=float, default=0.0, help="roll setpoint, degrees")
-    fly.add_argument("--speed", type=float, help="airspeed setpoint, m/s (default cruise)")
-    fly.add_argument("--altitude", type=float, help="altitude setpoint, m (default: start)")
+    fly.add_argument("--roll", type=_number(-45, 45, unit="degrees (the autopilot banks at most 45)"), default=0.0, help="roll setpoint, degrees")
+    fly.add_argument("--speed", type=_number(0, above=True, unit="m/s"), help="airspeed setpoint, m/s (default cruise)")
+    fly.add_argument("--altitude", type=_number(0, above=True, unit="m"), help="altitude setpoint, m (default: start)")
     fly.add_argument("--schedule", metavar="FILE",
                      help="CSV of setpoint changes: t,roll_deg,speed,altitude")
-    fly.add_argument("--duration", type=float, required=True, help="seconds to fly")
-    fly.add_argument("--step-at", type=float, default=1.0, help="time of the setpoint step")
-    fly.add_argument("--start-altitude", type=float, default=500.0)
-    fly.add_argument("--csv", metavar="FILE", help="write the time series")
-    fly.add_argument("--plot", metavar="FILE.png", help="write a plot")
+    fly.add_argument("--duration", type=_number(0, MAX_FLIGHT, above=True, unit="s"), required=True, help="seconds to fly")
+    fly.add_argument("--step-at", type=_number(0, unit="s"), default=1.0, help="time of the setpoint step")
+    fly.add_argument("--start-altitude", type=_number(0, above=True, unit="m"), default=500.0)
+    fly.add_argument("--csv", metavar="FILE", type=_file(".csv"), help="write the time series")
+    fly.add_argument("--plot", metavar="FILE.png", type=_file(".png"), help="write a plot")
     fly.set_defaults(run=_fly)
 
     ident = sub.add_parser("identify", help="identify the reduced kinematic models")
     ident.add_argument("airframes", nargs="*", help="default: all three")
-    ident.add_argument("--duration", type=float, default=120.0, help="identification flight, s")
-    ident.add_argument("--seed", type=int, default=0)
+    ident.add_argument("--duration", type=_number(0, MAX_FLIGHT, above=True, unit="s"), default=120.0, help="identification flight, s")
+    ident.add_argument("--seed", type=_count, default=0)
+    where = ident.add_mutually_exclusive_group()
+    where.add_argument("--out", type=_directory, default="reduced_out", metavar="DIR",
+                       help="where to write AIRFRAME.json (default reduced_out/)")
+    where.add_argument("--install", action="store_true",
+                       help="replace the installed package's models/reduced/AIRFRAME.json, which the MPC and "
+                            "the reduced model load")
     ident.set_defaults(run=_identify)
 
     bench = sub.add_parser("bench", help="benchmarks")
-    bench.add_argument("target", choices=["physics", "autopilot", "suites", "mpc"],
+    bench.add_argument("target", choices=["physics", "autopilot", "suites", "mpc", "planner"],
                        help="what to benchmark (also: planner)")
-    bench.add_argument("--seed", type=int, default=0, help="episode seed (mpc)")
+    bench.add_argument("--seed", type=_count, default=0, help="episode seed (mpc)")
     bench.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    bench.add_argument("--nsim", type=int, default=256, help="simulations in the batch")
-    bench.add_argument("--repeats", type=int, default=7, help="timed repeats (median)")
+    bench.add_argument("--nsim", type=_positive, default=256, help="simulations in the batch")
+    bench.add_argument("--repeats", type=_positive, default=7, help="timed repeats (median)")
     bench.add_argument("--quick", action="store_true", help="tiny runs, for smoke tests")
     bench.set_defaults(run=_bench)
 
@@ -451,35 +526,36 @@ def parser() -> argparse.ArgumentParser:
     view.add_argument("--policy", default="heuristic",
                       help="random, heuristic; flocking: mpc, greedy, imitation, cacer, ddpg, "
                            "FILE.pt; pathplan: d3qn, astar, straight, FILE.pt")
-    view.add_argument("--seed", type=int, default=0)
-    view.add_argument("--duration", type=float, help="simulated seconds (default: episode)")
-    view.add_argument("--record", metavar="FILE.html", help="write an animated HTML file")
+    view.add_argument("--seed", type=_count, default=0)
+    view.add_argument("--duration", type=_number(0, above=True, unit="s"), help="simulated seconds (default: episode)")
+    view.add_argument("--record", metavar="FILE.html", type=_file(".html"), help="write an animated HTML file")
     view.add_argument("--no-server", action="store_true", help="record only, no live viewer")
-    view.add_argument("--speed", type=float, default=1.0, help="live playback x real time")
+    view.add_argument("--speed", type=_number(0, 1000, above=True), default=1.0, help="live playback x real time")
     view.set_defaults(run=_view)
 
     comp = sub.add_parser("compare", help="compare flocking followers on seeded episodes")
     comp.add_argument("what", choices=["followers"])
     comp.add_argument("--followers", default="mpc,greedy,imitation",
                       help="comma-separated names or module:factory specs")
-    comp.add_argument("--episodes", type=int, default=10, help="episodes per condition")
-    comp.add_argument("--seed", type=int, default=0)
+    comp.add_argument("--episodes", type=_positive, default=10, help="episodes per condition")
+    comp.add_argument("--seed", type=_count, default=0)
     comp.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    comp.add_argument("--plot", metavar="FILE.png", help="box plot of the episode rewards")
-    comp.add_argument("--out", metavar="FILE.json", help="also write the results as JSON")
+    comp.add_argument("--plot", metavar="FILE.png", type=_file(".png"), help="box plot of the episode rewards")
+    comp.add_argument("--out", metavar="FILE.json", type=_file(".json"), help="also write the results as JSON")
     comp.set_defaults(run=_compare)
 
     train = sub.add_parser("train", help="train CACER/DDPG (flocking) or D3QN (pathplan)")
     train.add_argument("domain", choices=["flocking", "pathplan"])
     train.add_argument("--algo", help="cacer or ddpg (flocking; default cacer), d3qn (pathplan)")
-    train.add_argument("--episodes", type=int, help="training episodes (default: the config's)")
-    train.add_argument("--seed", type=int, help="run seed (default 0)")
-    train.add_argument("--num-envs", type=int, help="batched copies")
-    train.add_argument("--run-dir", help="run directory (default runs/ALGO-seedS)")
+    train.add_argument("--episodes", type=_positive, help="training episodes (default: the config's)")
+    train.add_argument("--seed", type=_count, help="run seed (default 0)")
+    train.add_argument("--num-envs", type=_positive, help="batched copies")
+    train.add_argument("--run-dir", type=_directory, help="run directory (default runs/ALGO-seedS)")
     train.add_argument("--resume", metavar="CHECKPOINT", help="continue a run's checkpoint.pt")
     train.add_argument("--reproduce", action="store_true",
                        help="retrain from scratch with the shipped checkpoint's configuration")
-    train.add_argument("--threads", type=int, help="CPU threads (default: all cores)")
+    train.add_argument("--force", action="store_true", help="start over in a --run-dir that holds a run")
+    train.add_argument("--threads", type=_positive, help="CPU threads (default: all cores)")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.add_argument("--json", action="store_true", help="print the summary as JSON")
     train.set_defaults(run=_train)
@@ -487,17 +563,17 @@ def parser() -> argparse.ArgumentParser:
     exp = sub.add_parser("experiment", help="the paper's learning experiments (PNG + JSON)")
     exp.add_argument("name", choices=["learning-curves", "followers", "pathplan", "mission", "modes"])
     exp.add_argument("--operators", type=_positive, default=15, help="modes: simulated operators (default 15)")
-    exp.add_argument("--episodes", type=int,
+    exp.add_argument("--episodes", type=_positive,
                      help="evaluation episodes (followers: per condition, default 10; pathplan: "
                           "default 200) or training episodes (learning-curves)")
-    exp.add_argument("--seed", type=int, help="first evaluation seed")
+    exp.add_argument("--seed", type=_count, help="first evaluation seed")
     exp.add_argument("--seeds", default=None,
                      help="learning-curves: training seeds (default 0,1,2); mission: missions per condition "
                           "(default 50)")
     exp.add_argument("--router", default="astar", help="mission: path planner (astar, d3qn, straight)")
     exp.add_argument("--follower", default="cacer", help="mission: escorts' flocking follower")
-    exp.add_argument("--runs-dir", default="runs", help="where learning-curves keeps its runs")
-    exp.add_argument("--out", metavar="DIR", help="output directory (default out/NAME)")
+    exp.add_argument("--runs-dir", default="runs", type=_directory, help="where learning-curves keeps its runs")
+    exp.add_argument("--out", metavar="DIR", type=_directory, help="output directory (default out/NAME)")
     exp.add_argument("--json", action="store_true", help="print the figures as JSON")
     exp.set_defaults(run=_experiment)
 
@@ -519,8 +595,8 @@ def parser() -> argparse.ArgumentParser:
                               "rejection) instead of refusing the script")
     mission.add_argument("--veto-window", type=_seconds, default=5.0,
                          help="seconds a mixed-mode announcement waits for a veto (default 5)")
-    mission.add_argument("--record", metavar="FILE.html", help="write an animated meshcat HTML file")
-    mission.add_argument("--out", default="mission_out", metavar="DIR", help="output directory")
+    mission.add_argument("--record", metavar="FILE.html", type=_file(".html"), help="write an animated meshcat HTML file")
+    mission.add_argument("--out", default="mission_out", metavar="DIR", type=_directory, help="output directory")
     mission.add_argument("--json", action="store_true", help="print the result (with the log) as JSON")
     mission.add_argument("--no-svg", action="store_true", help="do not run Graphviz for the plan trees")
     mission.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -541,7 +617,7 @@ def parser() -> argparse.ArgumentParser:
     console.add_argument("--port", type=_port, default=8765, help="port (default 8765)")
     console.add_argument("--token", help="the token every request must carry (default: none on 127.0.0.1, generated "
                                          "on any other host)")
-    console.add_argument("--out", default="console_out", metavar="DIR",
+    console.add_argument("--out", default="console_out", metavar="DIR", type=_directory,
                          help="session log and, at the end, the mission's outputs (default console_out)")
     console.add_argument("--paused", action="store_true", help="start paused (resume from the page)")
     console.add_argument("--no-3d", action="store_true", help="no meshcat 3D view")
@@ -549,6 +625,10 @@ def parser() -> argparse.ArgumentParser:
     console.add_argument("--follower", default="cacer", help="escorts' flocking follower")
     console.add_argument("--replan-nodes", type=_positive, default=20_000, help="node bound of a replan")
     console.set_defaults(run=_console)
+
+    # parsed by hut_mj/mission/plan_cli.py (main() hands them over first); listed here for --help
+    sub.add_parser("plan", add_help=False, help="HTN plan of the HUT mission: tree (DOT/SVG), Gantt, cost summary, "
+                                                "IA table (hut plan --help)")
 
     build = sub.add_parser("build-plugin", help="build the hut.aero MuJoCo plugin")
     build.add_argument("--force", action="store_true", help="rebuild even if cached")

@@ -12,6 +12,9 @@ episodes; the replay memory is refilled (it is not checkpointed).
 from __future__ import annotations
 
 import collections
+import contextlib
+import signal
+import threading
 import time
 
 import numpy as np
@@ -42,6 +45,43 @@ def flocking_agent(algo: str, config: FlockingConfig):
 def episode_seeds(seed: int, start_episode: int, count: int) -> list[int]:
     """Scenario seeds of the training copies: disjoint from the evaluation seeds (0-9999)."""
     return [1_000_000 + 100_000 * seed + start_episode + i for i in range(count)]
+
+
+class TrainingInterrupted(Exception):
+    """Training stopped by SIGINT (Ctrl-C) or SIGTERM after a checkpoint was written.
+
+    Attributes:
+        checkpoint: The checkpoint written (``--resume`` it to go on).
+        episodes: Episodes trained.
+        signal: ``SIGINT`` or ``SIGTERM``.
+    """
+
+    def __init__(self, checkpoint, episodes: int, signal_name: str):
+        super().__init__(f"{signal_name}: training stopped after {episodes} episodes; checkpoint {checkpoint}")
+        self.checkpoint, self.episodes, self.signal = checkpoint, episodes, signal_name
+
+
+@contextlib.contextmanager
+def _stop_requests():
+    """While training: SIGINT and SIGTERM ask it to stop at the end of the current step (a
+    second one stops at once). Yields a dict whose ``"signal"`` is the name of the one received.
+    Outside the main thread signals cannot be caught and nothing changes."""
+    state: dict = {"signal": None}
+    if threading.current_thread() is not threading.main_thread():
+        yield state
+        return
+
+    def ask(number, frame):
+        if state["signal"] is not None:
+            raise KeyboardInterrupt
+        state["signal"] = signal.Signals(number).name
+
+    previous = {number: signal.signal(number, ask) for number in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield state
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
 
 
 class Bookkeeper:
@@ -193,31 +233,36 @@ def train_flocking(algo: str, config: FlockingConfig, run_dir, resume=None,
     def save():
         runs.save_agent(run.checkpoint_path, agent, config, spaces, book.progress(), random)
 
-    while book.episodes < config.episodes:
-        if len(buffer) < config.warmup:
-            action = random.uniform(-1.0, 1.0, (config.num_envs, ACTION_SIZE)).astype(np.float32)
-        else:
-            action = agent.act(observation, random)
-        step = env.step(scale.to_env(action))
-        book.decisions += config.num_envs
-        ended = step.last()
-        next_state = step.observation["state"].copy()
-        if ended.any():
-            next_state[ended] = step.final_observation["state"][ended]
-        buffer.add(observation=observation, action=action,
-                   reward=(config.reward_scale * step.reward).astype(np.float32),
-                   next_observation=features(next_state),
-                   done=(step.discount == 0).astype(np.float32))
-        observation = features(step.observation["state"])
-        episode_sum += step.reward
-        episode_len += 1
-        for copy in np.flatnonzero(ended):
-            book.episode(episode_sum[copy] / episode_len[copy])  # averaged reward
-            episode_sum[copy] = episode_len[copy] = 0
-        if len(buffer) >= config.warmup:
-            for _ in range(config.updates_per_step):
-                book.update(agent.update(buffer.sample(config.batch_size, random)))
-        book.after_step(save)
+    with _stop_requests() as stop:
+        while book.episodes < config.episodes:
+            if len(buffer) < config.warmup:
+                action = random.uniform(-1.0, 1.0, (config.num_envs, ACTION_SIZE)).astype(np.float32)
+            else:
+                action = agent.act(observation, random)
+            step = env.step(scale.to_env(action))
+            book.decisions += config.num_envs
+            ended = step.last()
+            next_state = step.observation["state"].copy()
+            if ended.any():
+                next_state[ended] = step.final_observation["state"][ended]
+            buffer.add(observation=observation, action=action,
+                       reward=(config.reward_scale * step.reward).astype(np.float32),
+                       next_observation=features(next_state),
+                       done=(step.discount == 0).astype(np.float32))
+            observation = features(step.observation["state"])
+            episode_sum += step.reward
+            episode_len += 1
+            for copy in np.flatnonzero(ended):
+                book.episode(episode_sum[copy] / episode_len[copy])  # averaged reward
+                episode_sum[copy] = episode_len[copy] = 0
+            if len(buffer) >= config.warmup:
+                for _ in range(config.updates_per_step):
+                    book.update(agent.update(buffer.sample(config.batch_size, random)))
+            book.after_step(save)
+            if stop["signal"] is not None:  # Ctrl-C or SIGTERM: a checkpoint to resume from, then stop
+                save()
+                run.close()
+                raise TrainingInterrupted(run.checkpoint_path, book.episodes, stop["signal"])
     save()
     runs.save_agent(run.policy_path, agent, config, spaces, book.progress(), policy_only=True)
     run.close()
@@ -357,35 +402,42 @@ def train_pathplan(algo: str, config, run_dir, resume=None, progress: bool = Tru
     def save():
         pathplan_checkpoint(agent, run, config, spaces, book, validator, random)
 
-    while book.episodes < config.episodes:
-        if len(buffer) < config.warmup:
-            action = random.integers(0, agent.actions, config.num_envs)
-        else:
-            action = agent.act(maps, feats, random, agent.epsilon(book.episodes))
-        step = env.step(action)
-        book.decisions += config.num_envs
-        ended = step.last()
-        next_maps = step.observation["situation"].copy()
-        next_state = step.observation["state"].copy()
-        if ended.any():
-            next_maps[ended] = step.final_observation["situation"][ended]
-            next_state[ended] = step.final_observation["state"][ended]
-        shaped = training_reward(step.reward, state[:, 2], next_state[:, 2], next_state[:, 5],
-                                 config)
-        buffer.add(maps=maps, features=feats, action=action,
-                   reward=shaped.astype(np.float32), next_frame=next_maps[..., -3:],
-                   next_features=path_features(next_state, next_maps),
-                   done=(step.discount == 0).astype(np.float32))
-        maps, state = step.observation["situation"], step.observation["state"]
-        feats = path_features(state, maps)
-        episode_return += step.reward
-        for copy in np.flatnonzero(ended):
-            book.episode(episode_return[copy], success=bool(step.reward[copy] > 0))
-            episode_return[copy] = 0
-        if len(buffer) >= config.warmup:
-            for _ in range(config.updates_per_step):
-                book.update(agent.update(buffer.sample(config.batch_size, random)))
-        book.after_step(save)
+    with _stop_requests() as stop:
+        while book.episodes < config.episodes:
+            if len(buffer) < config.warmup:
+                action = random.integers(0, agent.actions, config.num_envs)
+            else:
+                action = agent.act(maps, feats, random, agent.epsilon(book.episodes))
+            step = env.step(action)
+            book.decisions += config.num_envs
+            ended = step.last()
+            next_maps = step.observation["situation"].copy()
+            next_state = step.observation["state"].copy()
+            if ended.any():
+                next_maps[ended] = step.final_observation["situation"][ended]
+                next_state[ended] = step.final_observation["state"][ended]
+            shaped = training_reward(step.reward, state[:, 2], next_state[:, 2], next_state[:, 5],
+                                     config)
+            buffer.add(maps=maps, features=feats, action=action,
+                       reward=shaped.astype(np.float32), next_frame=next_maps[..., -3:],
+                       next_features=path_features(next_state, next_maps),
+                       done=(step.discount == 0).astype(np.float32))
+            maps, state = step.observation["situation"], step.observation["state"]
+            feats = path_features(state, maps)
+            episode_return += step.reward
+            for copy in np.flatnonzero(ended):
+                book.episode(episode_return[copy], success=bool(step.reward[copy] > 0))
+                episode_return[copy] = 0
+            if len(buffer) >= config.warmup:
+                for _ in range(config.updates_per_step):
+                    book.update(agent.update(buffer.sample(config.batch_size, random)))
+            book.after_step(save)
+            if stop["signal"] is not None:  # Ctrl-C or SIGTERM: the training checkpoint only (no validation)
+                runs.save_agent(run.checkpoint_path, agent, config, spaces,
+                                dict(book.progress(), averaged=list(agent.averaged), best_validation=validator.best),
+                                random)
+                run.close()
+                raise TrainingInterrupted(run.checkpoint_path, book.episodes, stop["signal"])
     save()
     run.close()
     out = book.summary(algo)

@@ -119,3 +119,61 @@ def test_bench_mpc_is_wired(capsys):
     assert cli.main(["bench", "mpc", "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert set(result) >= {"meets_goal"}
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["fly", "uav_z", "--duration", "inf"], "argument --duration: must be a finite number > 0 and <= 3600 s, got inf"),
+    (["fly", "uav_z", "--duration", "1e9"], "<= 3600 s, got 1e9"),
+    (["fly", "uav_z", "--duration", "5", "--roll", "80"], "argument --roll: must be a finite number >= -45"),
+    (["fly", "uav_z", "--duration", "5", "--speed", "nan"], "argument --speed: must be a finite number > 0"),
+    (["view", "flocking", "follow", "--duration", "-5"], "argument --duration: must be a finite number > 0 s"),
+    (["demo", "--plot", "flight.jpg"], "argument --plot: flight.jpg: give a .png file"),
+    (["compare", "followers", "--episodes", "0"], "argument --episodes: must be an integer >= 1"),
+    (["bench", "physics", "--nsim", "-1"], "argument --nsim: must be an integer >= 0"),
+])
+def test_numeric_and_output_flags_are_checked_when_parsed(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit:
+        cli.main(argv)
+    assert exit.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_output_paths_are_refused_before_any_work_with_the_flag_named(tmp_path, capsys):
+    from hut_mj.outputs import directory_problem, file_problem
+
+    missing = tmp_path / "nowhere" / "f.csv"
+    with pytest.raises(SystemExit):
+        cli.main(["fly", "uav_z", "--duration", "5", "--csv", str(missing)])
+    assert f"argument --csv: {missing}: its directory {missing.parent} does not exist" in capsys.readouterr().err
+    assert not missing.parent.exists()  # nothing created
+    a_file = tmp_path / "taken"
+    a_file.write_text("x")
+    with pytest.raises(SystemExit):
+        cli.main(["mission", "--out", str(a_file)])
+    assert f"argument --out: {a_file} is a file; give a directory" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli.main(["fly", "uav_z", "--duration", "5", "--plot", str(tmp_path)])
+    assert "argument --plot" in capsys.readouterr().err
+    assert file_problem(tmp_path) == f"{tmp_path} is a directory; give a file name"
+    assert file_problem(a_file / "f.png") == f"{a_file / 'f.png'}: {a_file} is not a directory"
+    assert directory_problem(a_file / "sub") == f"{a_file / 'sub'}: {a_file} is a file, not a directory"
+    assert directory_problem(tmp_path / "new" / "dir") is None and not (tmp_path / "new").exists()
+    assert "cannot write into /proc" in file_problem("/proc/hut.csv")  # a file system nobody writes
+
+
+def test_help_lists_every_command():
+    text = cli.parser().format_help()
+    for command in ("demo", "fly", "mission", "console", "plan", "experiment", "train", "bench"):
+        assert f"    {command}" in text
+
+
+def test_identify_writes_its_own_directory_and_leaves_the_package_alone(tmp_path, capsys):
+    from control import reduced
+
+    shipped = reduced.params_path("uav_z").read_bytes()
+    assert cli.main(["identify", "uav_z", "--duration", "10", "--out", str(tmp_path)]) == 0
+    assert str(tmp_path / "uav_z.json") in capsys.readouterr().out
+    assert reduced.ReducedParams(**json.loads((tmp_path / "uav_z.json").read_text())).airframe == "uav_z"
+    assert reduced.params_path("uav_z").read_bytes() == shipped
+    assert cli.main(["identify", "concorde"]) == 2
+    assert "unknown airframe 'concorde'" in capsys.readouterr().err

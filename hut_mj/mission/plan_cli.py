@@ -40,9 +40,13 @@ def _weight(text: str) -> tuple[str, float]:
     if not separator:
         raise argparse.ArgumentTypeError(f"weight {text!r} must look like NAME=VALUE, e.g. wasted_time=0.5")
     try:
-        return name.strip(), float(value)
+        weight = float(value)
     except ValueError:
         raise argparse.ArgumentTypeError(f"weight {text!r}: {value!r} is not a number") from None
+    if not (weight >= 0.0 and weight != float("inf")):
+        raise argparse.ArgumentTypeError(f"weight {text!r}: a social rule's weight is a finite number >= 0 "
+                                         "(0 switches the rule off)")
+    return name.strip(), weight
 
 
 def _time(text: str) -> float:
@@ -62,7 +66,7 @@ def _plan_parser() -> argparse.ArgumentParser:
         "the action streams (Gantt PNG), a text summary with the cost breakdown and JSON.",
     )
     parser.add_argument("--seed", type=int, default=0, help="mission scenario seed (mission/hut), default 0")
-    parser.add_argument("--out", type=Path, default=Path("plan_out"), help="output directory (default: plan_out)")
+    parser.add_argument("--out", type=_out_dir, default=Path("plan_out"), help="output directory (default: plan_out)")
     parser.add_argument("--aircraft", type=int, default=5, help="team size, a multiple of 5 (default: 5)")
     parser.add_argument("--k", type=int, default=1, help="number of best plans to keep and compare (default: 1)")
     parser.add_argument("--max-nodes", type=int, default=None, help="node bound of the search (default: 100000)")
@@ -183,8 +187,28 @@ def _bench_parser() -> argparse.ArgumentParser:
     parser.add_argument("--repeats", type=int, default=5, help="repeats per measurement, median reported (default: 5)")
     parser.add_argument("--max-nodes", type=int, default=None, help="node bound of the full planner (default: 100000)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON instead of a table")
-    parser.add_argument("--out", type=Path, default=None, help="also write the JSON report to this file")
+    parser.add_argument("--out", type=_report_file, default=None, help="also write the JSON report to this file")
+    parser.add_argument("--quick", action="store_true",
+                        help="a smoke run: 5 aircraft, 1 repeat, 2,000 nodes (as the other benches' --quick)")
     return parser
+
+
+def _out_dir(text: str) -> Path:
+    from hut_mj.outputs import directory_problem
+
+    problem = directory_problem(text)
+    if problem is not None:
+        raise argparse.ArgumentTypeError(problem)
+    return Path(text)
+
+
+def _report_file(text: str) -> Path:
+    from hut_mj.outputs import file_problem
+
+    problem = file_problem(text, (".json",))
+    if problem is not None:
+        raise argparse.ArgumentTypeError(problem)
+    return Path(text)
 
 
 def bench_main(argv: Sequence[str]) -> int:
@@ -205,9 +229,9 @@ def bench_main(argv: Sequence[str]) -> int:
     if args.repeats < 1:
         print("hut bench planner: --repeats must be >= 1", file=sys.stderr)
         return 2
-    config = BenchConfig(sizes=tuple(args.sizes), repeats=args.repeats)
-    if args.max_nodes is not None:
-        config.max_nodes = args.max_nodes
+    config = BenchConfig(sizes=(5,) if args.quick else tuple(args.sizes), repeats=1 if args.quick else args.repeats)
+    if args.max_nodes is not None or args.quick:
+        config.max_nodes = args.max_nodes if args.max_nodes is not None else 2_000
     try:
         report = run_benchmark(config, lambda size: problem_for(args.seed, size))
     except (PlannerError, DomainError) as error:

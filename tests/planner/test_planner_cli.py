@@ -50,6 +50,7 @@ def test_plan_reports_errors_and_usage(tmp_path, capsys):
 
 def test_bench_json_report(capsys):
     pytest.importorskip("gtpyhop")
+    capsys.readouterr()  # gtpyhop prints a banner when first imported
     assert bench_main(["--sizes", "5", "10", "--repeats", "1", "--max-nodes", "300", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert [row["aircraft"] for row in report["sizes"]] == [5, 10]
@@ -72,3 +73,14 @@ def test_bench_table_and_file(tmp_path, capsys):
     assert "GTPyhop ms" in table and "goals:" in table
     assert json.loads(out.read_text())["sizes"][0]["aircraft"] == 5
     assert bench_main(["--repeats", "0"]) == 2
+
+
+def test_bench_quick_and_refused_weights(capsys):
+    pytest.importorskip("gtpyhop")
+    capsys.readouterr()
+    assert bench_main(["--quick", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert [row["aircraft"] for row in report["sizes"]] == [5] and report["repeats"] == 1
+    for weight in ("wasted_time=-1", "wasted_time=inf", "wasted_time=nan"):
+        assert plan_main(["--weight", weight]) == 2
+        assert "a social rule's weight is a finite number >= 0" in capsys.readouterr().err

@@ -1,0 +1,64 @@
+"""Training that a user can stop and resume: Ctrl-C (SIGINT) writes a checkpoint and says how
+to go on; a run directory that holds a run is not overwritten by accident."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import threading
+import time
+
+import pytest
+
+
+def test_ctrl_c_saves_a_checkpoint_and_the_run_resumes_from_it(tmp_path, capsys):
+    from hut_mj.cli import main
+
+    run = tmp_path / "run"
+    done = threading.Event()
+
+    def interrupt():  # Ctrl-C once training is under way (its handler is in place)
+        for _ in range(600):
+            if done.is_set():
+                return
+            if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+                time.sleep(0.2)
+                os.kill(os.getpid(), signal.SIGINT)
+                return
+            time.sleep(0.1)
+
+    threading.Thread(target=interrupt, daemon=True).start()
+    try:
+        code = main(["train", "flocking", "--algo", "ddpg", "--episodes", "4", "--num-envs", "2",
+                     "--run-dir", str(run), "--no-progress"])
+    finally:
+        done.set()
+    err = capsys.readouterr().err
+    assert code == 130, err
+    assert (run / "checkpoint.pt").is_file()
+    trained = int(re.search(r"SIGINT: stopped after (\d+) episodes", err).group(1))
+    assert f"--resume {run / 'checkpoint.pt'}" in err
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+    # the same run directory again, without --resume: refused, nothing overwritten
+    assert main(["train", "flocking", "--algo", "ddpg", "--episodes", "4", "--num-envs", "2",
+                 "--run-dir", str(run), "--no-progress"]) == 2
+    assert "holds a run already" in capsys.readouterr().err
+    assert trained < 4
+    assert main(["train", "flocking", "--algo", "ddpg", "--episodes", "4", "--num-envs", "2",
+                 "--run-dir", str(run), "--resume", str(run / "checkpoint.pt"), "--no-progress", "--json"]) == 0
+    import json
+
+    assert json.loads(capsys.readouterr().out)["episodes"] == 4
+
+
+def test_episodes_that_the_copies_cannot_split_are_stated_before_training(tmp_path, capsys):
+    from hut_mj.cli import main
+
+    assert main(["train", "flocking", "--algo", "ddpg", "--episodes", "1", "--num-envs", "2",
+                 "--run-dir", str(tmp_path / "r"), "--no-progress", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "training runs 2 episodes for --episodes 1" in captured.err
+
+
+pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
