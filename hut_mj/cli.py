@@ -191,8 +191,7 @@ def _train(args: argparse.Namespace) -> int:
         print(f"{algo}: {summary['episodes']} episodes, {summary['decisions']} decisions in "
               f"{summary['wall_seconds']:.0f} s ({summary['decisions_per_second']:.0f} "
               f"decisions/s), final GAve {summary['final_gave']:.3f}{extra}\n"
-              f"run directory {summary['run']} (policy.pt, checkpoint.pt, progress.csv, "
-              "tensorboard/)")
+              f"run directory {summary['run']} ({_run_files(summary['run'])})")
         if "policy_episode" in summary:
             averaged = summary.get("policy_averaged")
             which = (f"the mean of the networks of episodes {', '.join(map(str, averaged))}"
@@ -200,6 +199,16 @@ def _train(args: argparse.Namespace) -> int:
             print(f"policy.pt: {which}, best on the validation scenarios (arrived "
                   f"{100 * summary['validation_success_rate']:.1f}%)")
     return 0
+
+
+def _run_files(run_dir) -> str:
+    """The files a run directory holds, of those a run writes (progress.csv only once a log row
+    was due)."""
+    from pathlib import Path
+
+    names = ("policy.pt", "checkpoint.pt", "progress.csv", "config.json", "tensorboard")
+    held = [n + ("/" if n == "tensorboard" else "") for n in names if (Path(run_dir) / n).exists()]
+    return ", ".join(held) or "empty"
 
 
 def _experiment(args: argparse.Namespace) -> int:

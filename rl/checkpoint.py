@@ -95,8 +95,10 @@ def load(path: str | os.PathLike, algo: str | None = None, spaces: dict | None =
         raise CheckpointError(f"{path} has checkpoint version {payload.get('version')}; this "
                               f"hut-mj reads version {VERSION}")
     if algo is not None and payload["algo"] != algo:
-        raise CheckpointError(f"{path} is a {payload['algo']!r} checkpoint, not {algo!r}; pass "
-                              f"--algo {payload['algo']} or a {algo} checkpoint")
+        domain = {"cacer": "flocking", "ddpg": "flocking", "d3qn": "pathplan"}.get(payload["algo"])
+        command = (f"`hut train {domain} --algo {payload['algo']}`" if domain else f"--algo {payload['algo']}")
+        raise CheckpointError(f"{path} is a {payload['algo']!r} checkpoint, not {algo!r}; resume it with "
+                              f"{command}, or give a {algo} checkpoint")
     if spaces is not None:
         for key, expected in spaces.items():
             got = payload["spaces"].get(key)

@@ -58,7 +58,7 @@ def test_kinematics_signs_and_steady_turn():
 
 def test_missing_or_corrupt_parameters(tmp_path, monkeypatch):
     monkeypatch.setattr(reduced, "params_path", lambda name: tmp_path / f"{name}.json")
-    with pytest.raises(FileNotFoundError, match="hut identify uav_z"):
+    with pytest.raises(FileNotFoundError, match="hut identify --install uav_z"):
         reduced.load_params("uav_z")
     (tmp_path / "uav_z.json").write_text(json.dumps({"airframe": "uav_z"}))
     with pytest.raises(ValueError, match="not a reduced-model file"):

@@ -62,3 +62,13 @@ def test_episodes_that_the_copies_cannot_split_are_stated_before_training(tmp_pa
 
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+
+
+def test_a_checkpoint_of_another_algorithm_names_the_command_that_trains_it():
+    from pathlib import Path
+
+    from rl import checkpoint as ckpt
+
+    shipped = Path(ckpt.__file__).parent / "checkpoints" / "d3qn.pt"
+    with pytest.raises(ckpt.CheckpointError, match="resume it with `hut train pathplan --algo d3qn`"):
+        ckpt.load(shipped, algo="cacer")
