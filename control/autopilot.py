@@ -25,6 +25,7 @@ below the physics rate (200 Hz).
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -66,6 +67,10 @@ class Measurement:
     def course(self) -> np.ndarray:
         """Direction of the horizontal ground velocity, counter-clockwise from +x."""
         return np.arctan2(self.velocity[:, 1], self.velocity[:, 0])
+
+
+class SetpointClippedWarning(UserWarning):
+    """A setpoint outside its airframe's envelope was clipped (said once per kind and autopilot)."""
 
 
 @dataclass(frozen=True)
@@ -192,6 +197,7 @@ class Autopilot:
         self.speed_setpoint = self._g["cruise_speed"].copy()
         self.altitude_setpoint = np.full(self.n, 500.0)
         self.clipped_total = 0
+        self._warned: set[str] = set()
         self._update_feedforward()
         self.reset()
 
@@ -200,6 +206,10 @@ class Autopilot:
     def command(self, roll, speed, altitude) -> SetpointReport:
         """Set the setpoints (rad, m/s, m; scalars or (N,) arrays), clipped to each airframe's
         limits (max bank, speed band, altitude band). Returns which were clipped.
+
+        The first clip of each kind (roll, speed, altitude) on this autopilot is said once, as a
+        ``SetpointClippedWarning`` naming the aircraft, the value asked and the limit applied;
+        later clips are only counted in ``clipped_total``.
 
         Raises:
             ValueError: a non-finite setpoint (the message names the aircraft index).
@@ -221,6 +231,19 @@ class Autopilot:
                                 speed=clipped_speed != values["speed"],
                                 altitude=clipped_alt != values["altitude"])
         self.clipped_total += int(report.roll.sum() + report.speed.sum() + report.altitude.sum())
+        for name, mask, asked, applied, unit in (
+                ("roll", report.roll, values["roll"], clipped_roll, "rad"),
+                ("speed", report.speed, values["speed"], clipped_speed, "m/s"),
+                ("altitude", report.altitude, values["altitude"], clipped_alt, "m")):
+            if mask.any() and name not in self._warned:
+                self._warned.add(name)
+                i = int(np.flatnonzero(mask)[0])
+                warnings.warn(
+                    f"{name} setpoint {asked[i]:.6g} {unit} of aircraft {i} ({self.airframes[i]}) "
+                    f"is outside its envelope and was clipped to {applied[i]:.6g} {unit}"
+                    f"{f' ({int(mask.sum())} aircraft this call)' if mask.sum() > 1 else ''}; "
+                    f"said once per autopilot, later clips are counted in clipped_total",
+                    SetpointClippedWarning, stacklevel=2)
         self.roll_setpoint, self.speed_setpoint = clipped_roll, clipped_speed
         self.altitude_setpoint = clipped_alt
         self._update_feedforward()

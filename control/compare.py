@@ -24,9 +24,13 @@ from hut_mj.suite.batched import BatchedEnv
 CONDITIONS = ("heading90", "heading60", "heading30")
 
 
-def run_episodes(follower, task: str, episodes: int, seed: int) -> dict[str, np.ndarray]:
-    """Fly ``episodes`` seeded episodes of ``task``; per-episode figures (episodes,)."""
-    env = BatchedEnv("flocking", task, episodes, seed=seed)
+def run_episodes(follower, task: str, episodes: int, seed: int,
+                 seeds: list[int] | None = None) -> dict[str, np.ndarray]:
+    """Fly ``episodes`` seeded episodes of ``task``; per-episode figures (episodes,).
+
+    ``seeds`` (one per episode) replaces ``seed, seed + 1, ...``: repeated, it flies several
+    followers on the same episodes in one batch."""
+    env = BatchedEnv("flocking", task, episodes, seeds=seeds, seed=seed)
     step = env.reset()
     follower.reset()
     rewards, inside, error = [], [], []

@@ -16,46 +16,53 @@ Formulation (one problem per follower and copy, solved every decision, ``dt`` = 
   the previous setpoint pair, so rate limits are stage-local) and the setpoints u_0..u_{N-1}
   (roll setpoint rad, speed setpoint m/s); constraints z_0 = current state, z_{k+1} = F(z_k, u_k).
   F is exact for the linear roll (second order) and speed (first order) subsystems over the
-  interval and RK4 for the kinematics driven by them, one step per decision: 0.2 m worst position
-  error over a 5 s horizon against a fine integration, where plain RK4 with one 0.5 s step is
-  unstable on the UAV's 6 rad/s roll mode (hundreds of metres).
+  interval and RK4 for the kinematics driven by them, one step per decision, where plain RK4
+  with one 0.5 s step is unstable on the UAV's fast roll mode.
 * **Coarse tail.** After the ``horizon`` decisions, ``tail_stages`` (default 4) stages of
-  ``tail_dt`` (default 2 s) each, one RK4 step (roll and speed still exact; 2-5 m position
-  error over the 8 s tail), cost weighted and rate limits scaled by ``tail_dt / dt``: a 12 s
-  horizon. With the 4 s horizon alone a leader 150+ m away barely changes the cost and the
-  solver sat in a local optimum (full roll at minimum speed) while the leader flew away
-  (heading30 seed 5: -7.3 mean reward); the tail makes closing in pay.
+  ``tail_dt`` (default 2 s) each, one RK4 step (roll and speed still exact), cost weighted and
+  rate limits scaled by ``tail_dt / dt``: a 12 s horizon. With the 4 s horizon alone a leader
+  150+ m away barely changes the cost and the solver sat in a local optimum (full roll at
+  minimum speed) while the leader flew away; the tail makes closing in pay.
 * **Limits.** Input bounds = the task's action bounds (roll +-30 deg, speed in the UAV_Z band
   19..40 m/s); rate limits |u_k - u_{k-1}| <= (``roll_step``, ``speed_step``) per decision,
   u_{-1} the previously commanded setpoint.
 * **Cost** (matches the task's reward, summed over the predicted decisions 1..N): the distance
   outside the ring [d1, d2] over d2, smoothed (hyperbolic abs and hinge, ``smoothing`` metres),
   plus 0.1 |heading difference| / pi (smoothed as 2 |sin(diff / 2)|, periodic), plus small
-  effort (roll setpoint^2) and rate (setpoint changes^2) terms. Weights in ``DEFAULT_WEIGHTS``.
+  effort (roll setpoint^2) and rate (setpoint changes^2) terms. Weights in ``MPCWeights``.
 * **Solver.** Default ``"fatrop"``: CasADi's interface to fatrop, an interior-point solver that
   exploits the optimal-control (stage-wise) structure with a Riccati recursion, exact Hessian,
   tolerance 1e-6, initial barrier 1e-3, at most 100 iterations, warm started from the previous
   solution shifted one decision (the fine stages; the coarse tail's guess is kept in place,
-  which halves the iterations against shifting it). ``"sqp"`` (``sqpmethod`` + ``qrqp``, exact Hessian with
-  eigenvalue clipping, primal-dual warm start) is the alternative; ``"ipopt"`` is the plain
-  IPOPT baseline of the same NLP. Measured numbers: ``docs/mpc.md``.
+  which takes fewer iterations than shifting it). ``"sqp"`` (``sqpmethod`` + ``qrqp``, exact
+  Hessian with eigenvalue clipping, primal-dual warm start) is the alternative; ``"ipopt"`` is
+  the plain IPOPT baseline of the same NLP. Measured numbers: ``docs/mpc.md``.
 * **Robustness.** A failed solve (not converged, an exception, a non-finite output) counts in
   ``failures`` and commands a safe setpoint: the previous solution's input planned for this
   decision if there is one, else roll 0 at the leader's speed, clipped to the input and rate
   limits. ``__call__`` never raises on a solver failure.
 
-``bench_mpc`` / ``format_bench`` time the MPC against the IPOPT baseline on a recorded episode.
+The formulation and its tuning are an ``MPCConfig``. ``hut_mj.bench.mpc`` (``hut bench mpc``,
+also importable here as ``bench_mpc`` / ``format_bench``) times the MPC against the IPOPT
+baseline on a recorded episode.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, fields, replace
+from typing import Any
 
 import numpy as np
 
 from control import reduced
+# the benchmark lives in hut_mj.bench; its names stay importable from here
+from hut_mj.bench import MPC_GOAL_MEDIAN_MS as GOAL_MEDIAN_MS  # noqa: F401
+from hut_mj.bench import MPC_GOAL_P95_MS as GOAL_P95_MS  # noqa: F401
+from hut_mj.bench import format_mpc as format_bench  # noqa: F401
+from hut_mj.bench import mpc as bench_mpc  # noqa: F401
 from hut_mj.suite import flocking
 
 GRAVITY = reduced.GRAVITY
@@ -64,13 +71,93 @@ NZ = 8   # stage state: reduced state + previous setpoint (roll, speed)
 NU = 2   # (roll setpoint, speed setpoint)
 NL = 6   # leader broadcast: forward, left, heading difference, roll, speed, roll setpoint
 
-#: cost weights (reward units per predicted decision): ``ring`` and ``heading`` scale the
-#: task's two reward terms; ``roll`` penalises roll setpoint^2 (rad^2), ``roll_rate`` and
-#: ``speed_rate`` the setpoint changes^2 per decision (rad^2, (m/s)^2), ``speed`` the speed
-#: setpoint's distance to the leader's speed^2 ((m/s)^2)
-DEFAULT_WEIGHTS = dict(ring=1.0, heading=1.0, roll=0.01, roll_rate=0.02, speed=1e-4,
-                       speed_rate=2e-3)
 SOLVERS = ("fatrop", "sqp", "ipopt")
+
+
+@dataclass(frozen=True)
+class MPCWeights:
+    """Cost weights, in reward units per predicted decision.
+
+    Attributes:
+        ring: scales the task's ring term (distance outside the ring over its outer radius).
+        heading: scales the task's heading term.
+        roll: roll setpoint^2 (rad^2).
+        roll_rate: roll setpoint change^2 per decision (rad^2).
+        speed: the speed setpoint's distance to the leader's speed, squared ((m/s)^2).
+        speed_rate: speed setpoint change^2 per decision ((m/s)^2).
+    """
+
+    ring: float = 1.0
+    heading: float = 1.0
+    roll: float = 0.01
+    roll_rate: float = 0.02
+    speed: float = 1e-4
+    speed_rate: float = 2e-3
+
+
+@dataclass(frozen=True)
+class MPCConfig:
+    """The MPC's formulation and tuning (see the module docstring); the defaults are the
+    shipped follower's. Followers with equal configs share one symbolic problem.
+
+    Attributes:
+        horizon: predicted decisions (8: 4 s at ``dt`` = 0.5 s).
+        dt: decision interval of the task (s, ``flocking.Flocking``'s).
+        weights: cost weights.
+        roll_step: largest roll setpoint change per decision (rad, 15 deg).
+        speed_step: largest speed setpoint change per decision (m/s).
+        max_roll: roll setpoint bound (rad, the task's 30 deg).
+        speed_band: speed setpoint bounds (m/s, UAV_Z's 19..40).
+        ring: (d1, d2) m, the task's ring.
+        smoothing: metres over which the ring's corners are rounded.
+        airframe: the reduced model the follower is predicted with.
+        leader_airframe: the reduced model the leader is predicted with.
+        tail_stages: coarse stages after the horizon, each ``tail_dt`` long with its setpoint
+            held, cost weighted and rate limits scaled by ``tail_dt / dt``: the 12 s horizon
+            that makes a far-away leader pull.
+        tail_dt: length of a coarse stage (s).
+        tail_substeps: RK4 sub-steps of a coarse stage's kinematics (roll and speed are exact
+            anyway).
+        shift_tail: shift the warm start's coarse stages by one decision too (False: keep them
+            where they were).
+
+    Raises:
+        ValueError: ``horizon`` < 1.
+    """
+
+    horizon: int = 8
+    dt: float = flocking.Flocking.decision_interval
+    weights: MPCWeights = MPCWeights()
+    roll_step: float = math.radians(15)
+    speed_step: float = 3.0
+    max_roll: float = flocking.MAX_ROLL
+    speed_band: tuple[float, float] = (19.0, 40.0)
+    ring: tuple[float, float] = flocking.RING
+    smoothing: float = 2.0
+    airframe: str = "uav_z"
+    leader_airframe: str = "mav"
+    tail_stages: int = 4
+    tail_dt: float = 2.0
+    tail_substeps: int = 1
+    shift_tail: bool = False
+
+    def __post_init__(self) -> None:
+        if self.horizon < 1:
+            raise ValueError(f"horizon must be >= 1, got {self.horizon}")
+        # stored as plain ints, floats and tuples whatever was given (numpy scalars, lists):
+        # hashable, the key of the shared problem
+        for name, kind in (("horizon", int), ("dt", float), ("roll_step", float),
+                           ("speed_step", float), ("max_roll", float), ("smoothing", float),
+                           ("tail_stages", int), ("tail_dt", float), ("tail_substeps", int),
+                           ("shift_tail", bool)):
+            object.__setattr__(self, name, kind(getattr(self, name)))
+        for name in ("speed_band", "ring"):
+            object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+
+    @property
+    def stage_dts(self) -> tuple[float, ...]:
+        """Length of every stage (s): the horizon's decisions, then the coarse tail."""
+        return (self.dt,) * self.horizon + (self.tail_dt,) * self.tail_stages
 
 
 def exact_step(params: reduced.ReducedParams, dt: float, substeps: int = 1):
@@ -120,42 +207,21 @@ def _smooth_hinge(x, eps):
     return 0.5 * (x + ca.sqrt(x * x + eps * eps))
 
 
-@dataclass(frozen=True)
-class _Config:
-    horizon: int
-    dt: float
-    weights: tuple
-    roll_step: float
-    speed_step: float
-    max_roll: float
-    speed_band: tuple
-    ring: tuple
-    smoothing: float
-    airframe: str
-    leader_airframe: str
-    tail_stages: int = 4
-    tail_dt: float = 2.0
-
-    @property
-    def stage_dts(self) -> tuple:
-        return (self.dt,) * self.horizon + (self.tail_dt,) * self.tail_stages
-
-
 class _Problem:
     """The multiple-shooting NLP of one config (symbolic, solver-independent)."""
 
-    def __init__(self, c: _Config):
+    def __init__(self, c: MPCConfig):
         import casadi as ca
 
         self.config = c
-        weights = dict(c.weights)
+        weights = c.weights
         dts = c.stage_dts
         n = len(dts)
         follower = exact_step(reduced.load_params(c.airframe), c.dt)
         leader = exact_step(reduced.load_params(c.leader_airframe), c.dt)
         steps = {c.dt: (follower, leader)}
         for length in set(dts) - {c.dt}:
-            sub = TAIL_SUBSTEPS
+            sub = c.tail_substeps
             steps[length] = (exact_step(reduced.load_params(c.airframe), length, sub),
                              exact_step(reduced.load_params(c.leader_airframe), length, sub))
         self.stage_follower = [steps[length][0] for length in dts]
@@ -193,12 +259,12 @@ class _Problem:
             outside = _smooth_hinge(_smooth_abs(distance - middle, eps) - half, eps)
             heading = _smooth_abs(2 * ca.sin((lx[2] - z[k + 1][2]) / 2), 0.05)
             step = u[k] - z[k][NX:]
-            cost += scale * (weights["ring"] * outside / d2
-                             + weights["heading"] * flocking.HEADING_WEIGHT * heading / math.pi
-                             + weights["roll"] * u[k][0] ** 2
-                             + weights["speed"] * (u[k][1] - p_leader[4]) ** 2) \
-                + weights["roll_rate"] * step[0] ** 2 / scale \
-                + weights["speed_rate"] * step[1] ** 2 / scale
+            cost += scale * (weights.ring * outside / d2
+                             + weights.heading * flocking.HEADING_WEIGHT * heading / math.pi
+                             + weights.roll * u[k][0] ** 2
+                             + weights.speed * (u[k][1] - p_leader[4]) ** 2) \
+                + weights.roll_rate * step[0] ** 2 / scale \
+                + weights.speed_rate * step[1] ** 2 / scale
         w = []
         for k in range(n):
             w += [z[k], u[k]]
@@ -248,15 +314,10 @@ class _Problem:
         raise ValueError(f"solver must be one of {SOLVERS}, got {name!r}")
 
 
-#: RK4 sub-steps of a coarse tail stage's kinematics (roll and speed are exact anyway)
-TAIL_SUBSTEPS = 1
-#: shift the warm start's tail (False: keep its coarse stages where they were)
-SHIFT_TAIL = False
-
-_PROBLEMS: dict = {}
+_PROBLEMS: dict[MPCConfig, _Problem] = {}
 
 
-def _problem(config: _Config) -> _Problem:
+def _problem(config: MPCConfig) -> _Problem:
     if config not in _PROBLEMS:
         _PROBLEMS[config] = _Problem(config)
     return _PROBLEMS[config]
@@ -266,50 +327,38 @@ class MPCFollower:
     """Nonlinear MPC follower (see the module docstring for the formulation).
 
     Args:
-        horizon: predicted decisions (default 8, 4 s at ``dt`` = 0.5 s).
-        tail_stages: coarse stages after them (default 4), each ``tail_dt`` long (default
-            2 s) with its setpoint held, cost weighted and rate limits scaled by
-            ``tail_dt / dt``: the 12 s horizon that makes a far-away leader pull.
-        dt: decision interval of the task (s, default 0.5 = ``flocking.Flocking``'s).
-        weights: cost weights overriding ``DEFAULT_WEIGHTS`` (any subset).
+        config: the formulation and tuning (default ``MPCConfig()``).
         solver: ``"fatrop"`` (default: structure-exploiting interior point), ``"sqp"``
             (sqpmethod + qrqp) or ``"ipopt"`` (the baseline); all warm started.
         solver_options: extra CasADi options for the solver (for fatrop, a ``"fatrop"``
             dict is merged into the defaults).
-        roll_step: largest roll setpoint change per decision (rad, default 15 deg).
-        speed_step: largest speed setpoint change per decision (m/s, default 3).
-        max_roll: roll setpoint bound (rad, default the task's 30 deg).
-        speed_band: speed setpoint bounds (m/s, default UAV_Z's 19..40).
-        ring: (d1, d2) m (default the task's).
-        smoothing: metres over which the ring's corners are rounded (default 2).
-        leader_airframe: the reduced model the leader is predicted with (default "mav").
+        weights: cost weights overriding ``config.weights`` (any subset, by name).
+        **overrides: ``MPCConfig`` fields overriding ``config`` (``horizon=4``, ``dt=1.0``,
+            ``leader_airframe="uav_z"``, ...).
+
+    Raises:
+        ValueError: an unknown solver or weight, a horizon < 1.
+        TypeError: an override that is no ``MPCConfig`` field.
 
     Call it on a flocking observation (``state`` (9F,) or (N, 9F)); it returns (2F,) or
-    (N, 2F) setpoints. ``failures`` counts failed solves since construction; ``solve_times``
-    holds the solver's wall time (s) of every solve since ``reset``.
+    (N, 2F) setpoints. ``config`` is the ``MPCConfig`` in use; ``failures`` counts failed
+    solves since construction; ``solve_times`` holds the solver's wall time (s) of every solve
+    since ``reset``.
     """
 
-    def __init__(self, horizon: int = 8, dt: float = flocking.Flocking.decision_interval,
-                 weights: dict | None = None, solver: str = "fatrop",
-                 solver_options: dict | None = None, roll_step: float = math.radians(15),
-                 speed_step: float = 3.0, max_roll: float = flocking.MAX_ROLL,
-                 speed_band: tuple = (19.0, 40.0), ring: tuple = flocking.RING,
-                 smoothing: float = 2.0, leader_airframe: str = "mav",
-                 tail_stages: int = 4, tail_dt: float = 2.0):
-        if horizon < 1:
-            raise ValueError(f"horizon must be >= 1, got {horizon}")
+    def __init__(self, config: MPCConfig | None = None, *, solver: str = "fatrop",
+                 solver_options: dict | None = None, weights: Mapping[str, float] | None = None,
+                 **overrides: Any) -> None:
         if solver not in SOLVERS:
             raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
-        merged = dict(DEFAULT_WEIGHTS)
-        unknown = set(weights or {}) - set(merged)
-        if unknown:
-            raise ValueError(f"unknown weights {sorted(unknown)}; known: {sorted(merged)}")
-        merged.update(weights or {})
-        self.config = _Config(int(horizon), float(dt), tuple(sorted(merged.items())),
-                              float(roll_step), float(speed_step), float(max_roll),
-                              tuple(float(s) for s in speed_band),
-                              tuple(float(r) for r in ring), float(smoothing), "uav_z",
-                              leader_airframe, int(tail_stages), float(tail_dt))
+        config = replace(config or MPCConfig(), **overrides)
+        if weights:
+            known = sorted(f.name for f in fields(MPCWeights))
+            unknown = set(weights) - set(known)
+            if unknown:
+                raise ValueError(f"unknown weights {sorted(unknown)}; known: {known}")
+            config = replace(config, weights=replace(config.weights, **weights))
+        self.config = config
         self.problem = _problem(self.config)
         self.solver_name = solver
         self.solver = self.problem.solver(solver, solver_options)
@@ -379,7 +428,7 @@ class MPCFollower:
             return self._initial_guess(z0, leader), None, None
         w, lam_x, lam_g = warm
         sw, sg = self.problem.stage_w, self.problem.stage_g
-        if SHIFT_TAIL or not self.config.tail_stages:
+        if self.config.shift_tail or not self.config.tail_stages:
             w = np.concatenate([w[sw:], w[-sw:]])
             lam_x = np.concatenate([lam_x[sw:], lam_x[-sw:]])
         else:
@@ -439,111 +488,3 @@ class MPCFollower:
         self._rate[i] = 0.0
         self._plan[i] = np.nan
         return command
-
-
-# ----------------------------------------------------------------------------- benchmark
-
-GOAL_MEDIAN_MS = 2.0
-GOAL_P95_MS = 5.0
-
-
-def _episode(follower, task: str, seed: int, record: list | None = None) -> float:
-    """Mean reward of one flocking episode driven by ``follower`` (observations recorded)."""
-    from hut_mj import suite
-
-    env = suite.load("flocking", task, task_kwargs={"random": seed})
-    follower.reset()
-    step, rewards = env.reset(), []
-    while not step.last():
-        if record is not None:
-            record.append(np.array(step.observation["state"], copy=True))
-        step = env.step(follower(step.observation))
-        rewards.append(step.reward)
-    return float(np.mean(rewards))
-
-
-def _timing(times_s: list, failures: int) -> dict:
-    ms = np.asarray(times_s) * 1e3
-    return dict(median_ms=float(np.median(ms)), p95_ms=float(np.percentile(ms, 95)),
-                max_ms=float(ms.max()), mean_ms=float(ms.mean()), solves=int(len(ms)),
-                failures=int(failures))
-
-
-def bench_mpc(episodes: int = 1, seed: int = 0, task: str = "heading60",
-              solvers: tuple = ("fatrop", "ipopt"), horizon: int = 8) -> dict:
-    """Solve time per decision of the MPC against the plain IPOPT baseline.
-
-    For each seed (``seed`` .. ``seed + episodes - 1``): one ``flocking/<task>`` episode is
-    recorded driven by the first solver's MPC; then every solver re-solves every recorded
-    decision's problem in order (fresh follower, its own warm starts), timed around the solver
-    call alone; and every solver drives its own episode from the same seed for its reward.
-    """
-    import platform
-
-    import casadi
-
-    seeds = list(range(seed, seed + episodes))
-    recorded: list = []
-    for s in seeds:
-        observations: list = []
-        _episode(MPCFollower(horizon=horizon, solver=solvers[0]), task, s, observations)
-        recorded.append(observations)
-    rows = {}
-    for name in solvers:
-        follower = MPCFollower(horizon=horizon, solver=name)
-        times, failures, calls = [], 0, []
-        for observations in recorded:
-            follower.reset()
-            before = follower.failures
-            for observation in observations:
-                start = time.perf_counter()
-                follower({"state": observation})
-                calls.append(time.perf_counter() - start)
-            times += follower.solve_times
-            failures += follower.failures - before
-        rewards = []
-        for s in seeds:
-            driver = MPCFollower(horizon=horizon, solver=name)
-            rewards.append(_episode(driver, task, s))
-        row = _timing(times, failures)
-        row["call_median_ms"] = float(np.median(calls) * 1e3)
-        row["episode_reward"] = float(np.mean(rewards))
-        row["episode_rewards"] = rewards
-        rows[name] = row
-    fast = rows[solvers[0]]
-    config = MPCFollower(horizon=horizon, solver=solvers[0]).config
-    result = dict(task=f"flocking/{task}", seeds=seeds, horizon=horizon, dt=0.5,
-                  tail_stages=config.tail_stages, tail_dt=config.tail_dt,
-                  horizon_s=float(sum(config.stage_dts)),
-                  decisions=sum(len(r) for r in recorded), solvers=rows,
-                  goal=dict(median_ms=GOAL_MEDIAN_MS, p95_ms=GOAL_P95_MS),
-                  meets_goal=bool(fast["median_ms"] <= GOAL_MEDIAN_MS
-                                  and fast["p95_ms"] <= GOAL_P95_MS),
-                  versions=dict(casadi=casadi.__version__, python=platform.python_version(),
-                                machine=platform.machine()))
-    if "ipopt" in rows and solvers[0] != "ipopt":
-        result["speedup_median"] = rows["ipopt"]["median_ms"] / fast["median_ms"]
-        result["reward_vs_ipopt"] = fast["episode_reward"] - rows["ipopt"]["episode_reward"]
-    return result
-
-
-def format_bench(result: dict) -> str:
-    """A terminal table of ``bench_mpc``'s result."""
-    lines = [f"MPC solve time per decision, {result['task']} seeds {result['seeds']}, "
-             f"{result['decisions']} decisions, horizon {result['horizon']} x "
-             f"{result['dt']:g} s + {result['tail_stages']} x {result['tail_dt']:g} s "
-             f"({result['horizon_s']:g} s)",
-             f"{'solver':<8} {'median ms':>9} {'p95 ms':>7} {'max ms':>7} {'call ms':>7} "
-             f"{'failures':>8} {'reward':>8}"]
-    for name, row in result["solvers"].items():
-        lines.append(f"{name:<8} {row['median_ms']:>9.2f} {row['p95_ms']:>7.2f} "
-                     f"{row['max_ms']:>7.2f} {row['call_median_ms']:>7.2f} "
-                     f"{row['failures']:>8d} {row['episode_reward']:>8.4f}")
-    goal = result["goal"]
-    lines.append(f"goal: median <= {goal['median_ms']:g} ms, p95 <= {goal['p95_ms']:g} ms: "
-                 f"{'met' if result['meets_goal'] else 'NOT met'}"
-                 + (f"; {result['speedup_median']:.1f}x faster than IPOPT (median), reward "
-                    f"{result['reward_vs_ipopt']:+.1e} vs IPOPT" if "speedup_median" in result
-                    else ""))
-    lines.append("(solve = the solver call; call = the whole follower call, Python included)")
-    return "\n".join(lines)

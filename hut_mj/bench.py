@@ -4,6 +4,9 @@ Steps per second of ``mj_step`` for one airframe (UAV_Z) and for the five-aircra
 on a single MjData and on a ``mujoco.batch.Batch`` of many simulations over all cores, each with
 the plugin and with it removed (same bodies, actuators and timestep). The two variants of a case
 run interleaved, repeat after repeat, so machine noise hits both alike; figures are medians.
+
+The other ``hut bench`` targets: ``autopilot``, ``suites`` and ``mpc`` (the MPC follower's solve
+time per decision against IPOPT on the same problem).
 """
 
 from __future__ import annotations
@@ -266,4 +269,110 @@ def format_suites(result: dict) -> str:
     lines.append(f"situation map 84x84, 10 units: {result['situation_map_ms']:.2f} ms")
     lines.append(f"batched flocking: {result['flocking_follower_seconds_per_second']:,.0f} "
                  f"follower-seconds per wall second (goal >= 1000)")
+    return "\n".join(lines)
+
+
+MPC_GOAL_MEDIAN_MS = 2.0  # MPC solve time per decision: median and 95th percentile goals
+MPC_GOAL_P95_MS = 5.0
+
+
+def _mpc_episode(follower, task: str, seed: int, record: list | None = None) -> float:
+    """Mean reward of one flocking episode driven by ``follower`` (observations recorded)."""
+    from hut_mj import suite
+
+    env = suite.load("flocking", task, task_kwargs={"random": seed})
+    follower.reset()
+    step, rewards = env.reset(), []
+    while not step.last():
+        if record is not None:
+            record.append(np.array(step.observation["state"], copy=True))
+        step = env.step(follower(step.observation))
+        rewards.append(step.reward)
+    return float(np.mean(rewards))
+
+
+def _solve_timing(times_s: list, failures: int) -> dict:
+    ms = np.asarray(times_s) * 1e3
+    return dict(median_ms=float(np.median(ms)), p95_ms=float(np.percentile(ms, 95)),
+                max_ms=float(ms.max()), mean_ms=float(ms.mean()), solves=int(len(ms)),
+                failures=int(failures))
+
+
+def mpc(episodes: int = 1, seed: int = 0, task: str = "heading60",
+        solvers: tuple = ("fatrop", "ipopt"), horizon: int = 8) -> dict:
+    """Solve time per decision of the MPC against the plain IPOPT baseline.
+
+    For each seed (``seed`` .. ``seed + episodes - 1``): one ``flocking/<task>`` episode is
+    recorded driven by the first solver's MPC; then every solver re-solves every recorded
+    decision's problem in order (fresh follower, its own warm starts), timed around the solver
+    call alone; and every solver drives its own episode from the same seed for its reward.
+    """
+    import casadi
+
+    from control.mpc import MPCFollower
+
+    seeds = list(range(seed, seed + episodes))
+    recorded: list = []
+    for s in seeds:
+        observations: list = []
+        _mpc_episode(MPCFollower(horizon=horizon, solver=solvers[0]), task, s, observations)
+        recorded.append(observations)
+    rows = {}
+    for name in solvers:
+        follower = MPCFollower(horizon=horizon, solver=name)
+        times, failures, calls = [], 0, []
+        for observations in recorded:
+            follower.reset()
+            before = follower.failures
+            for observation in observations:
+                start = time.perf_counter()
+                follower({"state": observation})
+                calls.append(time.perf_counter() - start)
+            times += follower.solve_times
+            failures += follower.failures - before
+        rewards = []
+        for s in seeds:
+            driver = MPCFollower(horizon=horizon, solver=name)
+            rewards.append(_mpc_episode(driver, task, s))
+        row = _solve_timing(times, failures)
+        row["call_median_ms"] = float(np.median(calls) * 1e3)
+        row["episode_reward"] = float(np.mean(rewards))
+        row["episode_rewards"] = rewards
+        rows[name] = row
+    fast = rows[solvers[0]]
+    config = MPCFollower(horizon=horizon, solver=solvers[0]).config
+    result = dict(task=f"flocking/{task}", seeds=seeds, horizon=horizon, dt=0.5,
+                  tail_stages=config.tail_stages, tail_dt=config.tail_dt,
+                  horizon_s=float(sum(config.stage_dts)),
+                  decisions=sum(len(r) for r in recorded), solvers=rows,
+                  goal=dict(median_ms=MPC_GOAL_MEDIAN_MS, p95_ms=MPC_GOAL_P95_MS),
+                  meets_goal=bool(fast["median_ms"] <= MPC_GOAL_MEDIAN_MS
+                                  and fast["p95_ms"] <= MPC_GOAL_P95_MS),
+                  versions=dict(casadi=casadi.__version__, python=platform.python_version(),
+                                machine=platform.machine()))
+    if "ipopt" in rows and solvers[0] != "ipopt":
+        result["speedup_median"] = rows["ipopt"]["median_ms"] / fast["median_ms"]
+        result["reward_vs_ipopt"] = fast["episode_reward"] - rows["ipopt"]["episode_reward"]
+    return result
+
+
+def format_mpc(result: dict) -> str:
+    """A terminal table of ``mpc()``'s result."""
+    lines = [f"MPC solve time per decision, {result['task']} seeds {result['seeds']}, "
+             f"{result['decisions']} decisions, horizon {result['horizon']} x "
+             f"{result['dt']:g} s + {result['tail_stages']} x {result['tail_dt']:g} s "
+             f"({result['horizon_s']:g} s)",
+             f"{'solver':<8} {'median ms':>9} {'p95 ms':>7} {'max ms':>7} {'call ms':>7} "
+             f"{'failures':>8} {'reward':>8}"]
+    for name, row in result["solvers"].items():
+        lines.append(f"{name:<8} {row['median_ms']:>9.2f} {row['p95_ms']:>7.2f} "
+                     f"{row['max_ms']:>7.2f} {row['call_median_ms']:>7.2f} "
+                     f"{row['failures']:>8d} {row['episode_reward']:>8.4f}")
+    goal = result["goal"]
+    lines.append(f"goal: median <= {goal['median_ms']:g} ms, p95 <= {goal['p95_ms']:g} ms: "
+                 f"{'met' if result['meets_goal'] else 'NOT met'}"
+                 + (f"; {result['speedup_median']:.1f}x faster than IPOPT (median), reward "
+                    f"{result['reward_vs_ipopt']:+.1e} vs IPOPT" if "speedup_median" in result
+                    else ""))
+    lines.append("(solve = the solver call; call = the whole follower call, Python included)")
     return "\n".join(lines)

@@ -56,10 +56,8 @@ def _bench(args: argparse.Namespace) -> int:
         result = bench.suites(quick=args.quick, repeats=min(args.repeats, 3))
         text = bench.format_suites(result)
     elif args.target == "mpc":
-        from control import mpc
-
-        result = mpc.bench_mpc(seed=args.seed)
-        text = mpc.format_bench(result)
+        result = bench.mpc(seed=args.seed)
+        text = bench.format_mpc(result)
     else:
         result = bench.autopilot(nsim=args.nsim, repeats=min(args.repeats, 5), quick=args.quick)
         text = bench.format_autopilot(result)
@@ -121,6 +119,10 @@ def _view(args: argparse.Namespace) -> int:
     print(f"{result['domain']}/{result['task']} with the {result['policy']} policy: "
           f"{result['decisions']} decisions, {result['seconds']:.0f} s, return "
           f"{result['episode_return']:.2f}")
+    if result["return_breakdown"]:
+        terms = [f"{name} {count}: {reward:+.2f}"
+                 for name, (count, reward) in result["return_breakdown"].items() if count]
+        print("  return = " + (", ".join(terms) if terms else "nothing earned or lost"))
     if args.record:
         print(f"animation written to {args.record}")
     return 0

@@ -9,6 +9,10 @@ For every team size the same problem is solved, in the same run, by
 * **GTPyhop** (``gtpyhop-core``) on the mechanical translation of the decomposition
   (:mod:`planner.gtpyhop_bridge`).
 
+GTPyhop runs our domain's own condition and effect code through the bridge, so "same plan"
+shows that the two searches take the same decompositions in the same order; it is not a second,
+independently written reading of the domain.
+
 Times are medians over repeats of the search alone (problem construction and GTPyhop's domain
 translation are excluded); nodes are tasks processed (decompositions plus actions tried).
 
@@ -182,4 +186,6 @@ def format_table(report: dict[str, Any]) -> str:
         "goals: same-search ratio <= 1: %s; full-planner ratio <= 1: %s; 5 aircraft under 1 s: %s"
         % (goals["ratio_same_search_le_1"], goals["ratio_full_le_1"], goals["five_aircraft_under_1s"])
     )
+    lines.append("same plan: GTPyhop runs our conditions and effects (planner.gtpyhop_bridge), so this "
+                 "checks search order, not the domain's meaning")
     return "\n".join(lines)

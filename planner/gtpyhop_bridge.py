@@ -27,8 +27,8 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from planner.compiled import CompiledDomain, CompiledMethod, CompiledTerm
 from planner.errors import PlannerError
-from planner.lang import CompiledDomain, CompiledMethod, CompiledTerm
 from planner.problem import Problem, StateSchema
 
 

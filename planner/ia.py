@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING, Any
 from planner.errors import DomainError, did_you_mean
 
 if TYPE_CHECKING:
-    from planner.lang import CompiledDomain
+    from planner.compiled import CompiledDomain
     from planner.problem import StateView
 
 

@@ -3,7 +3,7 @@
 3D view, measured side by side on the same mission. The fastest speed the console keeps up with
 is 1 s of mission time divided by it.
 
-    python scripts/console_pace.py [--seed 0] [--seconds 200]
+    python scripts/console_pace.py [--seed 0] [--seconds 200] [--json FILE]
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numpy as np
 
 from hut_mj.console.session import ConsoleSession
 from hut_mj.mission.executor import MissionConfig
+from hut_mj.outputs import file_problem, write_json
 
 
 def pace(seed: int, seconds: int, view_3d: bool) -> np.ndarray:
@@ -36,7 +37,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--seconds", type=int, default=200, help="mission seconds to fly")
+    parser.add_argument("--json", metavar="FILE.json", help="also write the figures as JSON")
     args = parser.parse_args()
+    if args.seconds < 2:
+        parser.error("--seconds must be at least 2 (the first decision makes the plan)")
+    if args.json and (problem := file_problem(args.json, (".json",))):
+        parser.error(f"--json: {problem}")
     rows = []
     for view_3d in (False, True):
         costs = pace(args.seed, args.seconds, view_3d)
@@ -48,6 +54,14 @@ def main() -> None:
         print(f"{'on' if view_3d else 'off':>8} {1000 * median:10.1f} {1000 * np.percentile(costs, 90):8.1f} "
               f"{1000 * costs.max():8.1f} {1.0 / median:10.1f}")
     print(f"3D view costs x{np.median(rows[1][1]) / np.median(rows[0][1]):.2f} a decision")
+    if args.json:
+        figures = {"seed": args.seed, "decisions": args.seconds, "mode": "mixed"}
+        for view_3d, costs in rows:
+            median = float(np.median(costs))
+            figures["with_3d" if view_3d else "without_3d"] = {
+                "median_ms": 1000 * median, "p90_ms": float(1000 * np.percentile(costs, 90)),
+                "max_ms": float(1000 * costs.max()), "fastest": 1.0 / median}
+        write_json(args.json, figures)
 
 
 if __name__ == "__main__":

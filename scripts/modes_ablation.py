@@ -7,8 +7,9 @@ paired with the experiment's autonomous and mixed missions (about 12 minutes her
 * mixed, the operators, no veto window: announcements run at once; the operators still answer
   alerts, take their shortcuts and direct the aircraft, but cannot stop anything.
 
-Usage: python scripts/modes_ablation.py [OUT_DIR]   (reads OUT_DIR/modes/modes.json, written by
-scripts/modes_figures.sh; default OUT_DIR=out). Prints a table; writes OUT_DIR/modes/ablation.json.
+Usage: python scripts/modes_ablation.py [OUT_DIR]   (reads docs/data/modes.json, written by
+`python scripts/figures.py modes`; default OUT_DIR=out). Prints a table; writes
+OUT_DIR/modes/ablation.json.
 """
 
 from __future__ import annotations
@@ -29,7 +30,10 @@ from hut_mj.outputs import write_json
 
 def main() -> int:
     out = Path(sys.argv[1] if len(sys.argv) > 1 else "out") / "modes"
-    figures = json.loads((out / "modes.json").read_text())
+    stored = Path(__file__).resolve().parents[1] / "docs" / "data" / "modes.json"
+    if not stored.exists():
+        sys.exit(f"{stored} is missing; run `python scripts/figures.py modes` first")
+    figures = json.loads(stored.read_text())["result"]
     operators, episodes = len(figures["operators"]), figures["episodes"]
     seed = figures["scenario_seeds"][0]
     people, pairs, seeds = design(operators, episodes, seed)

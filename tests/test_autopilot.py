@@ -1,6 +1,7 @@
 """Autopilots track roll, speed and altitude on the MuJoCo airframes (closed loop)."""
 
 import math
+import warnings
 
 import mujoco
 import numpy as np
@@ -8,7 +9,7 @@ import pytest
 from mujoco import batch as mjbatch
 
 import hut_mj
-from control.autopilot import Autopilot, ClosedLoop
+from control.autopilot import Autopilot, ClosedLoop, SetpointClippedWarning
 from control.fly import Setpoint, fly, load_schedule, step_metrics
 from control.gains import DESIGNS, design_gains
 from hut_mj.trim import trim
@@ -110,12 +111,26 @@ def test_batch_closed_loop_equals_single_closed_loops():
 
 def test_setpoints_are_clipped_and_reported():
     pilot = Autopilot(["uav_z", "mav"])
-    report = pilot.command([math.radians(80), 0.1], [25.0, 200.0], [500.0, -5.0])
+    with pytest.warns(SetpointClippedWarning) as said:
+        report = pilot.command([math.radians(80), 0.1], [25.0, 200.0], [500.0, -5.0])
+    # each kind is said once, naming the aircraft, the value asked and the limit applied
+    messages = sorted(str(w.message) for w in said)
+    assert len(messages) == 3
+    assert messages[0].startswith("altitude setpoint -5 m of aircraft 1 (mav) is outside its "
+                                  f"envelope and was clipped to {DESIGNS['mav'].min_altitude:.6g} m")
+    assert messages[1].startswith(f"roll setpoint {math.radians(80):.6g} rad of aircraft 0 "
+                                  f"(uav_z) is outside its envelope and was clipped to "
+                                  f"{DESIGNS['uav_z'].max_bank:.6g} rad")
+    assert messages[2].startswith("speed setpoint 200 m/s of aircraft 1 (mav)")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # said once: the same clips again are only counted
+        pilot.command([math.radians(80), 0.1], [25.0, 200.0], [500.0, -5.0])
+    assert pilot.clipped_total == 6
     assert report.roll.tolist() == [True, False]
     assert report.speed.tolist() == [False, True]
     assert report.altitude.tolist() == [False, True]
     assert pilot.roll_setpoint[0] == pytest.approx(DESIGNS["uav_z"].max_bank)
-    assert pilot.speed_setpoint[1] == 70.0 and pilot.clipped_total == 3
+    assert pilot.speed_setpoint[1] == 70.0
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf])

@@ -218,6 +218,29 @@ def test_losses_rewards_and_terminations():
     assert step.last() and step.discount == 0.0
 
 
+def test_return_breakdown_names_every_term_and_sums_to_the_return():
+    # a SAM destroyed (+2), two aircraft-decisions in a kill zone (-0.02), a UAV lost (-10)
+    env, obs = start(0, events=[Loss(1.5, "UAVz2")])
+    units = obs["units"]
+    place(env, UAVZD2, *clear_spot(units, units[3, :2], 2000.0))
+    place(env, UAVZ1, units[2, :2], 0.0)
+    seeded = env.task._random
+    use(env, Draws(default=0.0, shots=[[1, 1, 1, 1, 1]] * 2))
+    total = env.step(action({UAVZD2: 3})).reward
+    place(env, UAVZ1, *clear_spot(units, units[2, :2], 3000.0))
+    total += env.step(action()).reward
+    parts = env.task.core.return_breakdown(0)
+    assert parts == {"targets destroyed": (0, 0.0), "SAMs destroyed": (1, 2.0),
+                     "UAVs lost": (1, -10.0), "MAV lost": (0, 0.0),
+                     "SAM-zone decisions": (1, pytest.approx(-0.01, abs=1e-12))}
+    assert sum(r for _, r in parts.values()) == pytest.approx(total, abs=1e-12)
+    env.task._random = seeded
+    env.reset()  # a new episode starts from nothing
+    assert all(c == 0 for c, _ in env.task.core.return_breakdown(0).values())
+    with pytest.raises(ValueError, match="copy 3 is not one of the 1 copies"):
+        env.task.core.return_breakdown(3)
+
+
 def test_zone_entry_counters_count_entries_and_kill_zones_cost_per_aircraft():
     env, obs = start(0)
     units = obs["units"]

@@ -78,6 +78,31 @@ def test_non_finite_action_is_rejected(domain, task):
         env.step(bad)
 
 
+@pytest.mark.parametrize("domain, task", [t for t in TASKS
+                                          if not isinstance(suite.load(*t).action_spec(),
+                                                            specs.DiscreteArray)])
+def test_out_of_bounds_action_is_clipped_and_said_once(domain, task):
+    env = suite.load(domain, task, task_kwargs={"random": 0})
+    env.reset()
+    spec = env.action_spec()
+    high = np.broadcast_to(spec.maximum, spec.shape)
+    over = np.broadcast_to(spec.minimum, spec.shape).astype(float).copy()
+    over[0] = high[0] + 1.0
+    with pytest.warns(suite.core.ActionClippedWarning,
+                      match=rf"action element \[0\] of copy 0 is {over[0]:.6g}, outside the "
+                            rf"action spec's \[.*, {high[0]:.6g}\], and was clipped") as said:
+        env.step(over)
+    assert len(said) == 1 and said[0].filename == __file__  # points at the caller's step
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env.step(over)  # said once per environment
+    batch = BatchedEnv(domain, task, num_envs=2, seed=0)
+    batch.reset()
+    with pytest.warns(suite.core.ActionClippedWarning, match="of copy 1 is") as said:
+        batch.step(np.stack([np.broadcast_to(spec.minimum, spec.shape), over]))
+    assert said[0].filename == __file__
+
+
 def test_unknown_names_list_the_valid_ones():
     with pytest.raises(ValueError, match="flocking, pathplan, mission"):
         suite.load("swarm", "follow")

@@ -190,9 +190,9 @@ def test_live_server_serves_the_same_scene_on_localhost_and_closes(team):
 
 
 def test_a_dead_server_is_reported_and_recording_goes_on(team, monkeypatch):
-    from hut_mj import viewer
+    from hut_mj.viewer import scene
 
-    monkeypatch.setattr(viewer, "_SERVER_TIMEOUT_MS", 300)
+    monkeypatch.setattr(scene, "_SERVER_TIMEOUT_MS", 300)
     view = SceneView(team)
     try:
         view._window.server_proc.kill()

@@ -139,6 +139,10 @@ class DecisionResult(collections.namedtuple("DecisionResult", "reward terminal d
     """Per copy: reward (N,), terminal (N,) bool (episode over by the task), discount (N,)."""
 
 
+class ActionClippedWarning(UserWarning):
+    """An action outside the task's action spec was clipped (said once per task core)."""
+
+
 class TaskCore(abc.ABC):
     """A task, vectorised over N copies. Subclasses define the class attributes and methods."""
 
@@ -183,9 +187,14 @@ class TaskCore(abc.ABC):
 
     # ------------------------------------------------------------------ shared helpers
 
-    def validate_action(self, action) -> np.ndarray:
-        """(N, ...) actions checked against the spec: finite, of the right shape, in bounds
-        (continuous actions are clipped to the bounds, as dm_control tasks do)."""
+    def validate_action(self, action, stacklevel: int = 3) -> np.ndarray:
+        """(N, ...) actions checked against the spec: finite, of the right shape, in bounds.
+
+        Continuous actions are clipped to the bounds, as dm_control tasks do. The first clip is
+        said once per task core (one environment, or one batch of copies), as an
+        ``ActionClippedWarning`` naming the copy, the action element, the value and the bound;
+        discrete actions out of range are errors. ``stacklevel`` points the warning at the
+        caller of the environment's ``step``."""
         spec = self.action_spec()
         array = np.asarray(action, dtype=float)
         if array.shape[1:] != spec.shape:
@@ -198,7 +207,19 @@ class TaskCore(abc.ABC):
             if ((array != np.round(array)) | (array < 0) | (array >= spec.num_values)).any():
                 raise ValueError(f"action {array.tolist()} is not one of 0..{spec.num_values - 1}")
             return array.astype(int)
-        return np.clip(array, spec.minimum, spec.maximum)
+        clipped = np.clip(array, spec.minimum, spec.maximum)
+        if not getattr(self, "_clip_said", False) and (clipped != array).any():
+            self._clip_said = True
+            where = np.argwhere(clipped != array)
+            copy, *element = (int(i) for i in where[0])
+            index = tuple(element)
+            warnings.warn(
+                f"action element {list(index)} of copy {copy} is {array[(copy, *index)]:.6g}, "
+                f"outside the action spec's [{np.broadcast_to(spec.minimum, spec.shape)[index]:.6g}, "
+                f"{np.broadcast_to(spec.maximum, spec.shape)[index]:.6g}], and was clipped "
+                f"({len(where)} element(s) in this step); said once per environment, later "
+                "clips are silent as in dm_control", ActionClippedWarning, stacklevel=stacklevel)
+        return clipped
 
 
 # ---------------------------------------------------------------------- dm_control adapter
@@ -252,7 +273,7 @@ class SuiteTask(base.Task):
 
     def before_step(self, action, physics: FlightPhysics) -> None:
         self.core.apply_action(self._world(physics),
-                               self.core.validate_action(np.asarray(action)[None]))
+                               self.core.validate_action(np.asarray(action)[None], stacklevel=4))
 
     def after_step(self, physics: FlightPhysics) -> None:
         self._result = self.core.after_decision(self._world(physics), [self.random])

@@ -283,6 +283,7 @@ class Mission(TaskCore):
         self.alive = np.ones((n, k), bool)
         self.missiles = np.tile(self.missiles0, (n, 1))
         self.counters = np.zeros((n, k, 2))
+        self.zone_cost = np.zeros(n)
         self.inside = np.zeros((n, k, 2), bool)
         self.speed_cap = np.tile(self.speed_max0, (n, 1))
         self.damaged = np.zeros((n, k), bool)
@@ -333,6 +334,7 @@ class Mission(TaskCore):
             self.alive[copy] = True
             self.missiles[copy] = self.missiles0
             self.counters[copy] = 0
+            self.zone_cost[copy] = 0.0
             self.inside[copy] = False
             self.speed_cap[copy] = self.speed_max0
             self.damaged[copy] = False
@@ -397,6 +399,33 @@ class Mission(TaskCore):
         if not 0 <= copy < self._n:
             raise ValueError(f"copy {copy} is not one of the {self._n} copies (0..{self._n - 1})")
         return self._schedule[copy]
+
+    def return_breakdown(self, copy: int) -> dict[str, tuple[int, float]]:
+        """What the current episode of ``copy`` has earned so far, term by term.
+
+        Args:
+            copy: the copy (0 for the dm_control environment).
+
+        Returns:
+            ``{term: (count, reward)}`` for ``targets destroyed``, ``SAMs destroyed``, ``UAVs
+            lost``, ``MAV lost`` and ``SAM-zone decisions`` (aircraft-decisions spent inside a
+            kill zone); the rewards sum to the episode's return so far.
+
+        Raises:
+            ValueError: no episode has started yet, or ``copy`` is not one of the copies.
+        """
+        self.event_schedule(copy)  # the same checks of ``copy``
+        dead = self.unit_active[copy] & ~self.unit_alive[copy]  # pop-ups count once up
+        targets = int(np.sum(dead & (self.unit_kind[copy] == TARGET)))
+        sams = int(np.sum(dead & (self.unit_kind[copy] == SAM)))
+        uavs = int(np.sum(~self.alive[copy, 1:]))
+        mav = int(not self.alive[copy, 0])
+        zone = float(self.zone_cost[copy])
+        return {"targets destroyed": (targets, targets * TARGET_REWARD),
+                "SAMs destroyed": (sams, sams * SAM_REWARD),
+                "UAVs lost": (uavs, uavs * UAV_LOSS),
+                "MAV lost": (mav, mav * MAV_LOSS),
+                "SAM-zone decisions": (int(round(zone / SAM_ZONE_COST)), zone)}
 
     def units(self, copy: int, alive_sams_only: bool = False) -> situation.Units:
         """The living threat units of ``copy`` (radars and SAMs that exist; not targets).
@@ -491,7 +520,9 @@ class Mission(TaskCore):
                                                     self.decision_interval, EXPOSURE)
             draws = random.uniform(size=k)
             shot = self.alive[i] & (draws < p_kill)
-            reward[i] += SAM_ZONE_COST * np.sum(sam & self.alive[i])
+            cost = SAM_ZONE_COST * np.sum(sam & self.alive[i])
+            self.zone_cost[i] += cost
+            reward[i] += cost
             for j in np.flatnonzero(shot):
                 self.alive[i, j] = False
                 reward[i] += MAV_LOSS if j == 0 else UAV_LOSS

@@ -54,7 +54,9 @@ def watch(domain: str, task: str, policy: str = "heuristic", seed: int = 0,
         print_url: called with the live viewer's URL.
 
     Returns:
-        Episode figures: decisions, return, simulated seconds, and the URL.
+        Episode figures: decisions, return, simulated seconds, the URL and, for the mission,
+        the return term by term (``Mission.return_breakdown``: a destroyed target and a lost
+        UAV give +10 - 10 = 0).
     """
     from hut_mj.viewer import SceneView
 
@@ -87,9 +89,10 @@ def watch(domain: str, task: str, policy: str = "heuristic", seed: int = 0,
                 break
         if record:
             view.save_html(record)
+        breakdown = env.task.core.return_breakdown(0) if domain == "mission" else None
         return dict(domain=domain, task=task, policy=policy, seed=seed, decisions=decisions,
                     episode_return=total, seconds=decisions * interval, url=view.url,
-                    record=record)
+                    record=record, return_breakdown=breakdown)
     finally:
         view.close()
 

@@ -1,0 +1,119 @@
+"""Run every benchmark side by side and write one JSON.
+
+Each benchmark runs as its own ``hut bench TARGET --json`` process, one after the other on the
+same machine in the same run, so their figures and ratios can be compared. The JSON holds, per
+benchmark, the command, its wall time and its result, plus the machine, the versions and the
+commit; ``scripts/figures.py bench`` runs this script and writes the README's and the docs'
+benchmark tables from what it wrote (``tests/test_figures.py`` checks they match).
+
+    python scripts/bench_all.py [--out docs/data/bench.json] [--quick] [--only physics,mpc]
+
+``--quick`` runs the benches' tiny smoke versions (seconds, not minutes): their figures are not
+meant to be quoted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from hut_mj.outputs import file_problem, write_json  # noqa: E402
+
+#: target -> (arguments of the full run, arguments of the --quick run)
+BENCHMARKS: dict[str, tuple[list[str], list[str]]] = {
+    "physics": (["bench", "physics", "--json"], ["bench", "physics", "--json", "--quick"]),
+    "autopilot": (["bench", "autopilot", "--json"], ["bench", "autopilot", "--json", "--quick"]),
+    "suites": (["bench", "suites", "--json"], ["bench", "suites", "--json", "--quick"]),
+    "mpc": (["bench", "mpc", "--json"], ["bench", "mpc", "--json", "--quick"]),
+    "planner": (["bench", "planner", "--json", "--repeats", "3"],
+                ["bench", "planner", "--json", "--quick"]),
+}
+
+
+def _commit() -> str | None:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, check=True,
+                              capture_output=True, text=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
+def run(targets: list[str], quick: bool = False) -> dict:
+    """Run ``targets`` (names of ``BENCHMARKS``) one after the other.
+
+    Returns:
+        ``{"machine": ..., "commit": ..., "date": ..., "quick": ..., "benchmarks": {target:
+        {"command": "hut ...", "wall_s": ..., "result": <its JSON>}}}``.
+
+    Raises:
+        RuntimeError: a benchmark failed (its command and the end of its error output).
+    """
+    import mujoco
+
+    out: dict = {"machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
+                             "platform": platform.platform(), "mujoco": mujoco.__version__},
+                 "commit": _commit(), "date": datetime.date.today().isoformat(), "quick": quick,
+                 "benchmarks": {}}
+    for i, target in enumerate(targets, 1):
+        args = BENCHMARKS[target][1 if quick else 0]
+        command = "hut " + " ".join(args)
+        print(f"[{i}/{len(targets)}] {command}", file=sys.stderr, flush=True)
+        start = time.perf_counter()
+        done = subprocess.run([sys.executable, "-m", "hut_mj.cli", *args], cwd=ROOT,
+                              capture_output=True, text=True)
+        wall = time.perf_counter() - start
+        if done.returncode != 0:
+            raise RuntimeError(f"{command} failed (exit {done.returncode}):\n"
+                               f"{done.stderr[-2000:]}")
+        out["benchmarks"][target] = {"command": command, "wall_s": round(wall, 1),
+                                     "result": json.loads(done.stdout)}
+        print(f"      {wall:.0f} s", file=sys.stderr, flush=True)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", default=str(ROOT / "docs" / "data" / "bench.json"),
+                        type=lambda p: _checked(p), help="where to write the JSON")
+    parser.add_argument("--quick", action="store_true", help="the benches' smoke versions")
+    parser.add_argument("--only", type=_targets, default=list(BENCHMARKS),
+                        help=f"comma-separated subset of {','.join(BENCHMARKS)}")
+    args = parser.parse_args(argv)
+    try:
+        result = run(args.only, quick=args.quick)
+    except RuntimeError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+    write_json(Path(args.out), result)
+    print(f"wrote {args.out}", file=sys.stderr)
+    return 0
+
+
+def _checked(path: str) -> str:
+    problem = file_problem(path, suffixes=(".json",))
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
+    return path
+
+
+def _targets(text: str) -> list[str]:
+    names = [t.strip() for t in text.split(",") if t.strip()]
+    unknown = [n for n in names if n not in BENCHMARKS]
+    if unknown or not names:
+        raise argparse.ArgumentTypeError(f"unknown benchmark(s) {unknown or text!r}; choose from "
+                                         f"{', '.join(BENCHMARKS)}")
+    return names
+
+
+if __name__ == "__main__":
+    sys.exit(main())
