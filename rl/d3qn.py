@@ -15,28 +15,25 @@ situation maps, then two fully connected layers in each of the value and advanta
 Beside the maps the streams get low-dimensional features (our addition, see ``features``).
 
 Training reward (our choice, documented): the task's reward (-2 radar, -4 SAM per decision, +10
-on arrival) times ``reward_scale`` plus a progress term ``(d - d') / progress_distance``, d and
-d' the distance to the destination before and after the decision. Potential-based shaping
-(``gamma phi(s') - phi(s)``, phi = -d / 250 m) was tried first and is the wrong tool here: it
-keeps the *discounted* optimum, and with the arrival some 150 decisions away the discounted
-+10 is worth almost nothing, so that optimum is to loiter clear of the threats (after 250
-episodes the greedy policy timed out in 67 % of held-out scenarios). The progress term pays
-for getting closer, so being shot down costs the progress still to come. Even so, after 500 episodes the greedy policy flew to the
-destination but through the kill zones (shot down in 67 % of held-out scenarios, exposure above
-the straight line's): the task's zone penalties are flat inside a zone and death is a delayed,
-random consequence. The exposure term ``-threat_weight Ts(s')`` (Ts rises from 0 at a radar's
-edge to 0.2 at a kill zone's and 1 at its no-escape radius) grades the threat on every decision,
-which is also the figure the planner is judged on. At weight 8 a radar's fringe (Ts 0.01-0.03,
-where A* flies) costs 0.08-0.24 per decision against 0.25 of progress, deeper radar cover up to
-1.6 and a kill zone 1.6 to 8. Lighter weights (2, then 3) left shoot-downs in radar cover (at
-Ts 0.03-0.17: 16 % of held-out scenarios at weight 3); weight 12 made the policy so timid that
-20 % of validation scenarios timed out at 750 episodes. Evaluation always reports the task's
-own reward and figures.
+on arrival) times ``reward_scale``, plus a progress term ``(d - d') / progress_distance``, d and
+d' the distance to the destination before and after the decision, minus an exposure term
+``threat_weight Ts(s')``. Potential-based shaping (``gamma phi(s') - phi(s)``, phi = -d / 250 m)
+is the wrong tool here: it keeps the *discounted* optimum, and with the arrival some 150
+decisions away the discounted +10 is worth almost nothing, so that optimum is to loiter clear
+of the threats. The progress term pays for getting closer, so being shot down costs the
+progress still to come. With progress alone the policy flies to the destination through the
+kill zones: the task's zone penalties are flat inside a zone and death is a delayed, random
+consequence. The exposure term (Ts rises from 0 at a radar's edge to 0.2 at a kill zone's and 1
+at its no-escape radius) grades the threat on every decision, which is also the figure the
+planner is judged on. At weight 8 a radar's fringe (Ts 0.01-0.03, where A* flies) costs
+0.08-0.24 per decision against 0.25 of progress, deeper radar cover up to 1.6 and a kill zone
+1.6 to 8; lighter weights leave shoot-downs in radar cover, heavier ones make the policy too
+timid to arrive in time (docs/rl.md). Evaluation always reports the task's own reward and
+figures.
 
 The weights matter as much: with the task reward at x0.25 (radar -0.5 per decision) against
-progress at 0.1 per 25 m, loitering outside the radar rings (0) beat every route to the
-destination, almost all of which cross some radar coverage (A* spends ~70 s in it), and the
-greedy policy again timed out in 92 % of held-out scenarios. At x0.05 (radar -0.1, SAM -0.2,
+progress at 0.1 per 25 m, loitering outside the radar rings (0) beats every route to the
+destination, almost all of which cross some radar coverage. At x0.05 (radar -0.1, SAM -0.2,
 arrival +0.5) against 0.25 per 25 m, a route through radar still gains, a detour around it pays
 while it stays within ~50 deg of the destination, and a SAM zone's shoot-down risk costs all
 the progress still to come.
@@ -44,7 +41,6 @@ the progress still to come.
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass
 
@@ -53,7 +49,7 @@ import torch
 from torch import nn
 
 from hut_mj.suite import pathplan
-from rl.networks import DuelingQNetwork
+from rl.networks import DuelingQNetwork, target_copy
 
 #: threat rays read off the newest map: bearings from the course, and the pixels along each
 #: (a map pixel is 60-70 m: 2 px is 130 m ahead, 19 px about 1.2 km, beyond a radar's range)
@@ -86,7 +82,7 @@ class D3QNConfig:
         buffer_size: FIFO replay capacity (transitions; about 106 kB each).
         warmup: transitions before learning starts.
         updates_per_step: gradient updates per batched step (4 per 16 copies: one per 4
-            decisions, DQN's usual replay ratio; one per 16 learned nothing in 300 episodes).
+            decisions, DQN's usual replay ratio).
         target_every: updates between target-network refreshes.
         epsilon_start, epsilon_end, epsilon_fraction: the linear epsilon schedule.
         reward_scale: factor on the task reward.
@@ -100,18 +96,15 @@ class D3QNConfig:
             every checkpoint; the run's ``policy.pt`` is the checkpoint that arrived most often
             there (fewer threat-seconds break ties). 0: ``policy.pt`` is the latest candidate
             (the running mean once it holds two networks, else the last network).
-            Q-learning's greedy policy swings between checkpoints (one run's training
-            arrival rate swung between 85 and 96 % from 600 episodes on), so the last network
-            is a draw from that swing, not the run's best. 200 because 50 cannot rank them:
-            one checkpoint arrived in 96 % of the first 50 and 89.5 % of all 200.
-            Scoring 200 takes 71-95 s per checkpoint on one core.
+            Q-learning's greedy policy swings between checkpoints, so the last network is a
+            draw from that swing, not the run's best. 200 because 50 cannot rank them: on 50
+            scenarios one scenario moves a rate by 2 points.
         average_weights: also offer, from the second checkpoint taken with epsilon at its
             floor on, the running mean of the weights of all those checkpoints' networks
             (stochastic weight averaging, Izmailov et al. 2018) as a candidate ``policy.pt``,
-            scored like the others. The mean of the 500-1,500 episode checkpoints of the
-            shipped run arrived in 94 % of the validation scenarios where its best single
-            checkpoint did in 92.5 %: the checkpoints' greedy policies err on different
-            scenarios, and their mean network smooths out the swing between them.
+            scored like the others: the checkpoints' greedy policies err on different
+            scenarios, and their mean network smooths out the swing between them (the shipped
+            policy is such a mean, docs/rl.md).
     """
 
     task: str = "navigate"
@@ -154,14 +147,14 @@ def features(state: np.ndarray, maps: np.ndarray) -> np.ndarray:
     The scaled state (destination forward/left and distance in km, roll, airspeed offset,
     threat here, course cos/sin), the destination's bearing from the course (cos, sin) and
     its distance / 250 m capped at ``NEAR_DISTANCE`` (with only km-scaled offsets, policies
-    passed 150-220 m from the destination and circled it until the time limit), and threat
-    rays: the newest map's red channel (Ts) read
+    passed just outside the arrival radius and circled the destination until the time limit),
+    and threat rays: the newest map's red channel (Ts) read
     from the aircraft's pixel (the green mark) at ``RAY_PIXELS`` along each of
     ``RAY_BEARINGS`` from the course, and at ``GOAL_FRACTIONS`` of the way along the line to
     the destination (the blue mark's direction, from the state). They are read off the
     observation (nothing privileged) and spare the network learning map geometry from
     scratch: with three short probes (0.2-0.8 km ahead, +-45 deg) the policy clipped kill
-    zones it saw too late and arrived in 70-74 % of held-out scenarios.
+    zones it saw too late.
     """
     state = np.asarray(state, float)
     maps = np.asarray(maps)
@@ -221,11 +214,11 @@ class D3QN:
         self.config = config
         self.actions = actions
         self.q = DuelingQNetwork(channels, feature_size, actions, config.stream_width)
-        self.q_target = copy.deepcopy(self.q).requires_grad_(False)
+        self.q_target = target_copy(self.q)
         self.optimizer = torch.optim.Adam(self.q.parameters(), lr=config.lr)
         self.updates = 0
         # running mean of the online network at the checkpoints of ``averaged`` (episodes)
-        self.q_average = copy.deepcopy(self.q).requires_grad_(False)
+        self.q_average = target_copy(self.q)
         self.averaged: list[int] = []
 
     def epsilon(self, episodes: int) -> float:

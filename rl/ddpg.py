@@ -14,17 +14,16 @@ Acting: ``a ~ N(Act(s), sigma)`` clipped to [-1, 1], as CACER.
 
 from __future__ import annotations
 
-import copy
-
 import torch
 from torch import nn
 
-from rl.flocking import FlockingConfig, GaussianActing, transitions
-from rl.networks import Actor, QCritic, soft_update
+from rl.flocking import ActorCriticAgent, FlockingConfig, transitions
+from rl.networks import QCritic, soft_update, target_copy
 
 
-class DDPG(GaussianActing):
-    """The DDPG agent (networks, optimisers, act and update).
+class DDPG(ActorCriticAgent):
+    """The DDPG agent: the shared networks and optimisers (``ActorCriticAgent``) with a
+    Q(s, a) critic and a target copy of the actor too, and DDPG's update.
 
     Args:
         config: shared flocking hyperparameters.
@@ -34,13 +33,11 @@ class DDPG(GaussianActing):
     algo = "ddpg"
 
     def __init__(self, config: FlockingConfig, observation_size: int, action_size: int):
-        self.config = config
-        self.actor = Actor(observation_size, action_size, config.hidden)
-        self.critic = QCritic(observation_size, action_size, config.hidden)
-        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
-        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
-        self.actor_optimizer = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
-        self.critic_optimizer = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
+        super().__init__(config, observation_size, action_size)
+        self.actor_target = target_copy(self.actor)
+
+    def make_critic(self, observation_size: int, action_size: int) -> nn.Module:
+        return QCritic(observation_size, action_size, self.config.hidden)
 
     def update(self, batch: dict[str, torch.Tensor]) -> dict[str, float]:
         """One DDPG update on a mini-batch; returns the losses."""
@@ -66,6 +63,3 @@ class DDPG(GaussianActing):
     def modules(self) -> dict[str, nn.Module]:
         return dict(actor=self.actor, critic=self.critic, actor_target=self.actor_target,
                     critic_target=self.critic_target)
-
-    def optimizers(self) -> dict[str, torch.optim.Optimizer]:
-        return dict(actor=self.actor_optimizer, critic=self.critic_optimizer)

@@ -168,8 +168,8 @@ def followers(episodes: int = 10, seed: int = 0, names=FLOCKING_FOLLOWERS,
 def pathplan(episodes: int = 200, seed: int = HELD_OUT_SEED, out_dir="out/pathplan",
              progress: bool = True, planners=None) -> dict:
     """D3QN, A* and the straight line on the same held-out scenarios (200: one scenario more
-    or less moves a success rate by 0.5 %; on 50, two sets of scenarios put one policy at 86 %
-    and 98 %)."""
+    or less moves a success rate by 0.5 %; on 50, which scenarios are drawn moves it by
+    several points)."""
     from control import paths
     from rl.policies import planner
 

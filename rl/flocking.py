@@ -1,6 +1,7 @@
 """What CACER and DDPG share on the flocking suite: the hyperparameters (the paper compares
-them "with the same networks and parameters"), the observation features, the action scaling,
-and the learned follower that plugs into ``control.followers``.
+them "with the same networks and parameters"), the construction of their networks and
+optimisers and their acting (``ActorCriticAgent``), the observation features, the action
+scaling, and the learned follower that plugs into ``control.followers``.
 
 Each follower's 9-dimensional observation block is one sample: one policy is shared by every
 follower (the paper's followers fly fixed different altitudes so they can share it), so a policy
@@ -13,8 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
+from torch import nn
 
 from hut_mj.suite import flocking
+from rl.networks import Actor, target_copy
 
 STATE_SIZE = 9
 ACTION_SIZE = 2
@@ -44,8 +47,7 @@ class FlockingConfig:
         batch_size: mini-batch drawn from the replay memory per update.
         buffer_size: FIFO replay capacity in transitions (at 120 decisions an episode, 50k
             holds the last ~420 episodes). CACER's V(s) is the value of the policies in the
-            memory, so a short memory keeps its TD-error test close to the current policy;
-            with 200k CACER stalled at GAve -3.
+            memory, so a short memory keeps its TD-error test close to the current policy.
         warmup: transitions of uniformly random actions before learning starts.
         updates_per_step: gradient updates per batched step (num_envs decisions).
         exploration_sigma: std of the Gaussian exploration noise on the normalised action
@@ -75,11 +77,30 @@ class FlockingConfig:
     log_every: int = 100
 
 
-class GaussianActing:
-    """Acting shared by CACER and DDPG: ``a ~ N(Act(s), sigma)`` clipped to [-1, 1]."""
+class ActorCriticAgent:
+    """What CACER and DDPG share, built from one ``FlockingConfig`` (the paper's "same networks
+    and parameters"): the actor, a critic, the critic's frozen target copy, the two Adam
+    optimisers, the networks a checkpoint holds, and acting ``a ~ N(Act(s), sigma)`` clipped to
+    [-1, 1]. A subclass names its ``algo``, builds its critic (``make_critic``) and updates.
 
-    actor: torch.nn.Module
-    config: FlockingConfig
+    Args:
+        config: shared flocking hyperparameters.
+        observation_size, action_size: network input and output sizes.
+    """
+
+    algo: str
+
+    def __init__(self, config: FlockingConfig, observation_size: int, action_size: int):
+        self.config = config
+        self.actor = Actor(observation_size, action_size, config.hidden)
+        self.critic = self.make_critic(observation_size, action_size)
+        self.critic_target = target_copy(self.critic)
+        self.actor_optimizer = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
+        self.critic_optimizer = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
+
+    def make_critic(self, observation_size: int, action_size: int) -> nn.Module:
+        """The critic network (CACER's V(s), DDPG's Q(s, a)) with ``config.hidden`` layers."""
+        raise NotImplementedError
 
     def act(self, observation: np.ndarray, random: np.random.Generator | None = None
             ) -> np.ndarray:
@@ -90,6 +111,13 @@ class GaussianActing:
             return mean
         noise = random.normal(0.0, self.config.exploration_sigma, mean.shape)
         return np.clip(mean + noise, -1.0, 1.0).astype(np.float32)
+
+    def modules(self) -> dict[str, nn.Module]:
+        """The networks a training checkpoint holds, by name."""
+        return dict(actor=self.actor, critic=self.critic, critic_target=self.critic_target)
+
+    def optimizers(self) -> dict[str, torch.optim.Optimizer]:
+        return dict(actor=self.actor_optimizer, critic=self.critic_optimizer)
 
 
 def transitions(batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, ...]:

@@ -9,6 +9,8 @@ four conv layers and two fully connected layers per stream.
 
 from __future__ import annotations
 
+import copy
+
 import torch
 from torch import nn
 
@@ -100,6 +102,11 @@ class DuelingQNetwork(nn.Module):
         features = torch.cat([self.trunk(x), state], dim=-1)
         advantage = self.advantage(features)
         return self.value(features) + advantage - advantage.mean(dim=-1, keepdim=True)
+
+
+def target_copy(module: nn.Module) -> nn.Module:
+    """A frozen copy of ``module`` (no gradients), for a target network or a running mean."""
+    return copy.deepcopy(module).requires_grad_(False)
 
 
 def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:

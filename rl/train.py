@@ -14,6 +14,7 @@ from __future__ import annotations
 import collections
 import contextlib
 import signal
+import sys
 import threading
 import time
 
@@ -269,12 +270,28 @@ def train_flocking(algo: str, config: FlockingConfig, run_dir, resume=None,
     return book.summary(algo)
 
 
+class _CountingPolicy:
+    """A pathplan policy that advances ``bar`` by one per batched decision it takes."""
+
+    def __init__(self, policy, bar: tqdm):
+        self.policy, self.bar, self.decisions = policy, bar, 0
+
+    def reset(self) -> None:
+        self.policy.reset()
+
+    def __call__(self, observation):
+        self.decisions += 1
+        self.bar.update(1)
+        return self.policy(observation)
+
+
 class PolicySelector:
     """Keeps a pathplan run's ``policy.pt``: with ``episodes`` > 0, each candidate (a policy
     checkpoint) is flown greedily on the validation scenarios and becomes ``policy.pt`` when
     it arrives more often than the best so far (less threat exposure breaks ties); with 0 the
     latest candidate does. Validation uses its own seeded episodes and draws nothing from the
-    training generators, so it does not change the training itself.
+    training generators, so it does not change the training itself. With ``progress`` it says
+    what it validates (on stderr) and shows its own bar over the candidates' decisions.
 
     Args:
         run: the run (its directory and log).
@@ -282,12 +299,14 @@ class PolicySelector:
         nthread: MuJoCo threads for the validation batch.
         resumed: the progress of the checkpoint a resumed run started from (it holds the
             best so far; the checkpoint's own networks were scored before it was written).
+        progress: show the validation's message and progress bar.
     """
 
-    def __init__(self, run: runs.Run, episodes: int, nthread: int, resumed: dict | None = None):
+    def __init__(self, run: runs.Run, episodes: int, nthread: int, resumed: dict | None = None,
+                 progress: bool = False):
         if episodes < 0:
             raise ValueError(f"validation_episodes must be >= 0, got {episodes}")
-        self.run, self.episodes, self.nthread = run, episodes, nthread
+        self.run, self.episodes, self.nthread, self.progress = run, episodes, nthread, progress
         self.best = (resumed or {}).get("best_validation")
         self.scored = (resumed or {}).get("episodes")
 
@@ -306,12 +325,23 @@ class PolicySelector:
             return
         self.scored = book.episodes
         from control import paths
-        from rl.d3qn import VALIDATION_SEED
+        from rl.d3qn import VALIDATION_SEED, max_decisions
         from rl.policies import planner
 
+        count, limit = len(candidates), max_decisions()
+        if self.progress:
+            tqdm.write(f"episode {book.episodes}: validating {count} candidate "
+                       f"network{'s' if count > 1 else ''} on {self.episodes} "
+                       f"scenario{'s' if self.episodes > 1 else ''} (seeds "
+                       f"{VALIDATION_SEED}-{VALIDATION_SEED + self.episodes - 1})",
+                       file=sys.stderr)
+        bar = tqdm(total=count * limit, desc="validate", unit="step", leave=False,
+                   disable=not self.progress)
         for path, averaged in candidates:
-            summary = paths.evaluate(planner(path), self.episodes, VALIDATION_SEED,
+            policy = _CountingPolicy(planner(path), bar)
+            summary = paths.evaluate(policy, self.episodes, VALIDATION_SEED,
                                      nthread=self.nthread)["summary"]
+            bar.update(limit - policy.decisions)  # the rest of this candidate's share
             score = dict(episode=book.episodes, success_rate=summary["success_rate"],
                          threat_exposure=summary["threat_exposure"]["mean"])
             prefix = "validation_average_" if averaged else "validation_"
@@ -325,6 +355,7 @@ class PolicySelector:
                 path.replace(self.run.policy_path)
             else:
                 path.unlink()
+        bar.close()
 
 
 def pathplan_checkpoint(agent, run: runs.Run, config, spaces: dict, book: Bookkeeper,
@@ -397,7 +428,7 @@ def train_pathplan(algo: str, config, run_dir, resume=None, progress: bool = Tru
     feats = path_features(state, maps)
 
     validator = PolicySelector(run, config.validation_episodes, nthread,
-                               checkpoint.progress if checkpoint is not None else None)
+                               checkpoint.progress if checkpoint is not None else None, progress)
 
     def save():
         pathplan_checkpoint(agent, run, config, spaces, book, validator, random)

@@ -440,16 +440,15 @@ def modes_docs(data: dict) -> str:
 FOLLOWER_LABELS = {"cacer": "CACER", "ddpg": "DDPG", "mpc": "MPC", "greedy": "greedy", "imitation": "imitation"}
 
 
-def _reward(x: float) -> str:
-    return f"{x:.2f}" if abs(x) >= 5 else f"{x:.3f}"
-
-
 def followers_readme(data: dict) -> str:
     r = data["result"]
     conditions = r["conditions"]
-    rows = [[FOLLOWER_LABELS.get(name, name),
-             *(f"{_reward(r['results'][name][c]['reward']['mean'])} +- {r['results'][name][c]['reward']['std']:.2f}"
-               for c in conditions)] for name in r["followers"]]
+    rows = []
+    for name in r["followers"]:
+        rewards = [r["results"][name][c]["reward"] for c in conditions]
+        digits = 2 if max(abs(x["mean"]) for x in rewards) >= 5 else 3  # three figures
+        rows.append([FOLLOWER_LABELS.get(name, name),
+                     *(f"{x['mean']:.{digits}f} +- {x['std']:.2f}" for x in rewards)])
     return table(["follower", *(CONDITION_LABELS.get(c, c) for c in conditions)], rows) + "\n"
 
 

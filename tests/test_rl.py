@@ -408,6 +408,43 @@ def test_policy_selector_keeps_the_checkpoint_that_arrives_most_often(tmp_path, 
         PolicySelector(run, -1, 1)
 
 
+@pytest.mark.parametrize("progress", [True, False])
+def test_policy_selector_says_what_it_validates_and_shows_its_progress(tmp_path, monkeypatch,
+                                                                        capsys, progress):
+    from control import paths
+    from rl import policies
+    from rl.train import Bookkeeper, PolicySelector
+
+    class Stub:
+        def reset(self):
+            pass
+
+        def __call__(self, observation):
+            return 0
+
+    def fake_evaluate(policy, episodes, seed, nthread):
+        policy.reset()
+        for _ in range(3):  # three batched decisions
+            policy(None)
+        return dict(summary=dict(success_rate=0.5, threat_exposure=dict(mean=1.0)))
+
+    monkeypatch.setattr(policies, "planner", lambda path: Stub())
+    monkeypatch.setattr(paths, "evaluate", fake_evaluate)
+    run = runs.Run(tmp_path / "run", "d3qn", _tiny_d3qn(), tensorboard=False)
+    book = Bookkeeper(run, _tiny_d3qn(), "d3qn", 0, 0, 0, 0.0, progress=False)
+    book.episodes = 1500
+    candidates = [(tmp_path / "run" / "candidate.pt", None),
+                  (tmp_path / "run" / "candidate_average.pt", [500, 1000, 1500])]
+    for path, _ in candidates:
+        path.write_text("network")
+    PolicySelector(run, 200, 1, progress=progress).consider(candidates, book)
+    err = capsys.readouterr().err
+    message = "episode 1500: validating 2 candidate networks on 200 scenarios (seeds 20000-20199)"
+    assert (message in err) == progress
+    assert ("validate:" in err) == progress  # its own bar, apart from training's
+    assert run.policy_path.is_file()
+
+
 def test_weight_average_is_the_mean_of_the_checkpoint_networks():
     agent = D3QN(D3QNConfig(stream_width=8, episodes=100))
     assert not agent.explored(24) and agent.explored(25)
