@@ -285,10 +285,6 @@ MISSION_LABELS = {"planned": "planned", "planned+events": "planned, random event
                   "heuristic": "heuristic", "heuristic+events": "heuristic, random events"}
 
 
-def _minutes(data: dict) -> str:
-    return f"its last run took about {max(1, round(data['wall_s'] / 60))} minutes here"
-
-
 def _ms(x: float) -> str:
     return f"{1000 * x:,.0f}".replace(",", " ")
 
@@ -308,26 +304,18 @@ def mission_readme(data: dict) -> str:
     plans = [plan for name in ("planned", "planned+events") for r in f["per_mission"][name]
              for plan in r.get("plans", [])[:1]]
     proved = sum(bool(p["optimal"]) for p in plans)
-    first = f["conditions"]["planned"]["planning_seconds"]
-    again = f["conditions"]["planned"]["replanning_seconds"]
-    again_events = f["conditions"]["planned+events"]["replanning_seconds"]
-    replans = ("no replans" if again is None else
-               f"replans take a median {_ms(again['median'])} ms"
-               + ("" if again_events is None else
-                  f" ({_ms(again_events['median'])} ms with events, at most {again_events['max']:.1f} s)"))
     return (f"`hut experiment mission --seeds {len(seeds)}` flies the same {len(seeds)} held-out scenarios "
             f"(seeds {seeds[0]}-{seeds[-1]}; the\nexecutor was designed on seeds 0-29 and 1000-1049) four ways: "
             f"the plan executed with replanning,\nand the suite's scripted heuristic (each aircraft to one task "
-            f"location, firing at targets in\nrange), each without and with the scenarios' random emergent events "
-            f"({_minutes(data)}):\n\n"
+            f"location, firing at targets in\nrange), each without and with the scenarios' random emergent events:\n\n"
             + table(["condition", "success (both targets, MAV alive)", "mission time of successes (s)",
                      "missiles fired", "aircraft lost", "replans"], rows)
             + f"\n\nPaired on the same scenarios, the planned mission succeeds {signed(calm['mean'], calm['se'])} "
               f"more often than the\nheuristic without events ({calm['a_only']} missions only it wins, "
               f"{calm['b_only']} only the heuristic) and {signed(events['mean'], events['se'])} with\nthem. The "
               f"planner proves {'every' if proved == len(plans) else f'{proved} of {len(plans)}'} first plan"
-              f"{'' if proved == len(plans) else 's'} optimal: median {_ms(first['median'])} ms, at most "
-              f"{_ms(first['max'])} ms (5 aircraft);\n{replans}.\n")
+              f"{'' if proved == len(plans) else 's'} optimal (5 aircraft; its speed:\n`hut bench planner` "
+              f"below, the planning times of this run: docs/mission.md).\n")
 
 
 def _ends(ends: dict) -> str:
@@ -381,6 +369,7 @@ def mission_docs(data: dict) -> str:
 
 
 MODES = ("following", "autonomous", "mixed")
+PAIRS = ("mixed - autonomous", "mixed - following", "autonomous - following")
 
 
 def _mode_rows(f: dict, extra: bool) -> list[list[str]]:
@@ -403,13 +392,14 @@ def modes_readme(data: dict) -> str:
     seeds = f["scenario_seeds"]
     n = f["modes"]["mixed"]["missions"]
     lines = [f"`hut experiment modes --operators {len(f['operators'])} --episodes {f['episodes']}` "
-             f"(`python scripts/figures.py modes`, {_minutes(data)})\nhas each of {len(f['operators'])} simulated "
+             f"(`python scripts/figures.py modes`)\nhas each of {len(f['operators'])} simulated "
              f"operators fly {f['episodes']} held-out scenarios, seeds {seeds[0]}-{seeds[-1]}.\nEach scenario is "
              f"flown in all three modes with its random emergent events, so the modes are\npaired, {n} missions "
              f"per mode:", "",
              table(["mode", "success", "time of successes (s)", "missiles", "aircraft lost", "MAV lost", "vetoes",
                     "alerts"], _mode_rows(f, extra=False)), "", "Paired success differences are:"]
-    for label, p in f["paired"].items():
+    for label in PAIRS:
+        p = f["paired"][label]
         lines.append(f"- {label}: {signed(p['success']['mean'], p['success']['se'])};")
     lines[-1] = lines[-1][:-1] + "."
     times = {label: p["time_both_successful"] for label, p in f["paired"].items()}
@@ -424,7 +414,8 @@ def modes_readme(data: dict) -> str:
 def modes_docs(data: dict) -> str:
     f = data["result"]
     rows = []
-    for label, p in f["paired"].items():
+    for label in PAIRS:
+        p = f["paired"][label]
         su, ti, mi = p["success"], p["time_both_successful"], p["missiles"]
         time = "-" if ti["mean"] is None else f"{signed(ti['mean'], ti['se'], 0)} (n = {ti['n']})"
         rows.append([label, signed(su["mean"], su["se"]), time, signed(mi["mean"], mi["se"])])
@@ -432,6 +423,47 @@ def modes_docs(data: dict) -> str:
                    "alerts", "commands taken", "MAV security min"], _mode_rows(f, extra=True))
             + "\n\nPaired differences on the same missions (mean +- standard error):\n\n"
             + table(["", "success", "time where both succeeded (s)", "missiles"], rows) + "\n")
+
+
+def modes_presets(data: dict) -> str:
+    f = data["result"]
+    rows = [[preset, *(str(f["by_preset"][preset][mode]["successes"]) for mode in MODES)]
+            for preset in f["by_preset"]]
+    return table(["preset", *MODES], rows) + "\n"
+
+
+def modes_arbitration(data: dict) -> str:
+    f = data["result"]
+    a = f["modes"]["mixed"]["arbitration"]
+    waited = {preset: f["by_preset"][preset]["mixed"]["arbitration"]["waited_seconds"] for preset in f["by_preset"]}
+    others = [p for p in waited if p != "hurried"]
+    return (f"In mixed mode a mission averages {a['announced']:.1f} announcements. Of these, {a['run_after_window']:.1f} "
+            f"ran when their {f['veto_window']:g} s window\nran out, {a['run_early']:.1f} were accepted early and "
+            f"{a['vetoed']:.2f} were vetoed; {a['late_vetoes']:.2f} further vetoes came too late.\nAnnounced proposals "
+            f"waited {a['waited_seconds']:.0f} s in all per mission. `hurried` operators manage by exception and\n"
+            f"accept nothing early: their announcements waited {waited['hurried']:.0f} s in all, against "
+            + " and ".join(f"{waited[p]:.0f} s for `{p}`" for p in others) + ".\n")
+
+
+def modes_failures(data: dict) -> str:
+    f = data["result"]
+    return ";\n".join(f"- {mode}: {', '.join(map(str, f['failures_by_episode'][mode]))}" for mode in MODES) + ".\n"
+
+
+ABLATION_LABELS = {"mixed, no operator": "no operator, 5 s window", "mixed, no veto window": "operators, no window",
+                   "mixed": "operators, 5 s window (the experiment)"}
+
+
+def modes_ablation(data: dict) -> str:
+    t = data["result"]
+    rows = []
+    for name, label in ABLATION_LABELS.items():
+        r = t[name]
+        su, ti = r["success - autonomous"], r["time - autonomous (both successful)"]
+        rows.append([label, f"{r['successes']}/{r['missions']}", f"{r['time_successful']:.0f}",
+                     signed(su["mean"], su["se"]), f"{signed(ti['mean'], ti['se'], 0)} (n = {ti['n']})"])
+    return table(["mixed mode, variant", "success", "time of successes (s)", "success - autonomous",
+                  "time - autonomous, both successful (s)"], rows) + "\n"
 
 
 # ---------------------------------------------------------------------------- learned policies
@@ -464,9 +496,9 @@ def pathplan_readme(data: dict) -> str:
     rows = []
     for name in r["policies"]:
         s = r["results"][name]["summary"]
-        rows.append([PLANNER_LABELS.get(name, name), f"{100 * s['success_rate']:.1f} %".replace(".0 %", " %"),
-                     f"{100 * s['shot_down_rate']:.1f} %".replace(".0 %", " %") if s["shot_down_rate"] else "0 %",
-                     f"{100 * s['timed_out_rate']:.1f} %" if s["timed_out_rate"] else "0 %",
+        share = lambda x: f"{100 * x:.1f} %" if x else "0 %"  # noqa: E731
+        rows.append([PLANNER_LABELS.get(name, name), share(s["success_rate"]), share(s["shot_down_rate"]),
+                     share(s["timed_out_rate"]),
                      pm(s["threat_exposure"]["mean"], s["threat_exposure"]["std"], 2),
                      thousands(s["path_length"]["mean"])])
     return table(["planner", "arrived", "shot down", "timed out", "threat exposure (s)", "path (m)"], rows) + "\n"
@@ -510,8 +542,11 @@ register(Figure("mission", ["hut", "experiment", "mission", "--seeds", "50", "--
 register(Figure("mission-example", ["hut", "mission", "--seed", "0", "--out", "{out}", "--no-progress"],
                 "mission.json", {}, [("map.png", "mission_map.png"), ("gantt.png", "mission_gantt.png")]))
 register(Figure("modes", ["hut", "experiment", "modes", "--operators", "15", "--episodes", "6", "--out", "{out}"],
-                "modes.json", {"readme": modes_readme, "docs": modes_docs},
+                "modes.json", {"readme": modes_readme, "docs": modes_docs, "presets": modes_presets,
+                               "arbitration": modes_arbitration, "failures": modes_failures},
                 [("modes.png", "modes.png"), ("modes_tracks.png", "modes_tracks.png")]))
+register(Figure("modes-ablation", ["{python}", "scripts/modes_ablation.py", "{out}"], "modes/ablation.json",
+                {"table": modes_ablation}))
 register(Figure("followers", ["hut", "experiment", "followers", "--out", "{out}"], "followers.json",
                 {"readme": followers_readme}, [("followers.png", "followers.png")]))
 register(Figure("pathplan", ["hut", "experiment", "pathplan", "--out", "{out}"], "pathplan.json",

@@ -53,8 +53,9 @@ def test_stored_data_says_how_it_was_made(name):
     if name == "bench":  # the quoted benchmarks are full runs, every benchmark side by side
         assert data["result"]["quick"] is False
         assert set(data["result"]["benchmarks"]) == set(bench_all.BENCHMARKS)
-        versions = {b["result"].get("machine", {}).get("mujoco") for b in data["result"]["benchmarks"].values()}
-        assert versions - {None} == {data["result"]["machine"]["mujoco"]}
+        machines = [b["result"].get("machine") for b in data["result"]["benchmarks"].values()]
+        versions = {m.get("mujoco") for m in machines if isinstance(m, dict)}
+        assert versions - {None} == {data["result"]["machine"]["mujoco"]} == {data["machine"]["mujoco"]}
 
 
 def test_a_hand_edited_number_is_caught():
