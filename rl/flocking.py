@@ -10,6 +10,8 @@ trained with one follower flies any number of them.
 
 from __future__ import annotations
 
+import abc
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,7 +79,7 @@ class FlockingConfig:
     log_every: int = 100
 
 
-class ActorCriticAgent:
+class ActorCriticAgent(abc.ABC):
     """What CACER and DDPG share, built from one ``FlockingConfig`` (the paper's "same networks
     and parameters"): the actor, a critic, the critic's frozen target copy, the two Adam
     optimisers, the networks a checkpoint holds, and acting ``a ~ N(Act(s), sigma)`` clipped to
@@ -98,9 +100,9 @@ class ActorCriticAgent:
         self.actor_optimizer = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
         self.critic_optimizer = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
 
+    @abc.abstractmethod
     def make_critic(self, observation_size: int, action_size: int) -> nn.Module:
         """The critic network (CACER's V(s), DDPG's Q(s, a)) with ``config.hidden`` layers."""
-        raise NotImplementedError
 
     def act(self, observation: np.ndarray, random: np.random.Generator | None = None
             ) -> np.ndarray:

@@ -40,7 +40,8 @@ BENCHMARKS: dict[str, tuple[list[str], list[str]]] = {
 }
 
 
-def _commit() -> str | None:
+def commit() -> str | None:
+    """The short hash of the checked-out commit (None outside a git checkout)."""
     try:
         return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, check=True,
                               capture_output=True, text=True).stdout.strip()
@@ -62,7 +63,7 @@ def run(targets: list[str], quick: bool = False) -> dict:
 
     out: dict = {"machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
                              "platform": platform.platform(), "mujoco": mujoco.__version__},
-                 "commit": _commit(), "date": datetime.date.today().isoformat(), "quick": quick,
+                 "commit": commit(), "date": datetime.date.today().isoformat(), "quick": quick,
                  "benchmarks": {}}
     for i, target in enumerate(targets, 1):
         args = BENCHMARKS[target][1 if quick else 0]

@@ -41,8 +41,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
 
+from bench_all import commit  # noqa: E402
 from hut_mj.outputs import write_atomic, write_json  # noqa: E402
 
 DATA = ROOT / "docs" / "data"
@@ -611,14 +612,6 @@ def render(only: set[str] | None = None, check: bool = False) -> list[str]:
     return differ
 
 
-def _commit() -> str | None:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, check=True,
-                              capture_output=True, text=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
-
-
 def store(figure: Figure, out: Path, wall_s: float, command: str) -> dict:
     """Keep the JSON ``figure``'s command wrote under ``out`` (with how it was made), copy its plots.
 
@@ -632,7 +625,7 @@ def store(figure: Figure, out: Path, wall_s: float, command: str) -> dict:
     if missing:
         raise RuntimeError(f"{figure.name}: `{command}` wrote no {', '.join(missing)}")
     data = {"figure": figure.name, "command": command, "wall_s": round(wall_s, 1),
-            "date": datetime.date.today().isoformat(), "commit": _commit(),
+            "date": datetime.date.today().isoformat(), "commit": commit(),
             "machine": {"cpus": os.cpu_count(), "mujoco": mujoco.__version__},
             "result": json.loads(result_path.read_text())}
     write_json(DATA / f"{figure.name}.json", data)
