@@ -17,6 +17,8 @@ def test_ctrl_c_saves_a_checkpoint_and_the_run_resumes_from_it(tmp_path, capsys)
 
     run = tmp_path / "run"
     done = threading.Event()
+    # a shell that starts pytest in the background leaves SIGINT ignored: start from Python's own
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
 
     def interrupt():  # Ctrl-C once training is under way (its handler is in place)
         for _ in range(600):
@@ -32,14 +34,16 @@ def test_ctrl_c_saves_a_checkpoint_and_the_run_resumes_from_it(tmp_path, capsys)
     try:
         code = main(["train", "flocking", "--algo", "ddpg", "--episodes", "4", "--num-envs", "2",
                      "--run-dir", str(run), "--no-progress"])
+        restored = signal.getsignal(signal.SIGINT)
     finally:
         done.set()
+        signal.signal(signal.SIGINT, before)
     err = capsys.readouterr().err
     assert code == 130, err
     assert (run / "checkpoint.pt").is_file()
     trained = int(re.search(r"SIGINT: stopped after (\d+) episodes", err).group(1))
     assert f"--resume {run / 'checkpoint.pt'}" in err
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+    assert restored is signal.default_int_handler  # the handler training found is back
     # the same run directory again, without --resume: refused, nothing overwritten
     assert main(["train", "flocking", "--algo", "ddpg", "--episodes", "4", "--num-envs", "2",
                  "--run-dir", str(run), "--no-progress"]) == 2
