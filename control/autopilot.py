@@ -1,4 +1,10 @@
-"""Cascaded autopilots: roll, speed and altitude setpoints in, surfaces and throttle out.
+"""The NumPy reference of the cascaded autopilot: setpoints in, surfaces and throttle out.
+
+The autopilot that flies the suites, the mission and the benchmarks is the ``hut.autopilot``
+engine plugin (``hut_mj/autopilot/hut_autopilot.c``, run from ``hut_mj.autopilot.ClosedLoop``),
+inside ``mj_step``. This module is its reference, as ``hut_mj/aero/reference.py`` is the aero
+plugin's: the same laws in NumPy, readable and vectorised, which
+``tests/test_autopilot_plugin.py`` holds the plugin to over the flight schedules of every airframe.
 
 Everything above this layer (learned policies, the MPC, the human operator) commands setpoints,
 never surfaces. Per aircraft (book frame: roll > 0 right wing down, pitch > 0 nose up):
@@ -19,15 +25,14 @@ their output saturates (anti-windup), and outputs saturate at the actuator limit
 
 Everything is vectorised: ``Autopilot`` holds N controllers (any mix of airframes) as arrays and
 one call computes all of them, so it runs over a whole team and across a ``mujoco.batch.Batch``
-at once. ``ClosedLoop`` couples it to a MuJoCo model at its own control rate (50 Hz by default)
-below the physics rate (200 Hz).
+at once. ``ReferenceLoop`` couples it to a MuJoCo model (one without the autopilot plugin, or
+with it disengaged) at its own control rate (50 Hz by default) below the physics rate (200 Hz),
+with the interface of ``hut_mj.autopilot.ClosedLoop``.
 """
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -35,7 +40,8 @@ from mujoco import batch as mjbatch
 
 import hut_mj
 from control.gains import Gains, design_gains
-from hut_mj.aero import reference
+from hut_mj.autopilot import INITIAL_ALTITUDE, SetpointClippedWarning, SetpointLimits, SetpointReport  # noqa: F401
+from hut_mj.measure import Measurement, StateIndex
 
 #: altitude errors beyond this (m) saturate the altitude loop's proportional term, and its
 #: integrator runs only inside it, so a large altitude change is a steady climb, not a windup
@@ -43,124 +49,6 @@ ALTITUDE_HOLD_ZONE = 25.0
 GRAVITY = 9.81
 ROLL_INTEGRATOR_ZONE = np.radians(3.0)
 SPEED_INTEGRATOR_ZONE = 1.5  # m/s
-
-
-@dataclass(frozen=True)
-class Measurement:
-    """What the autopilot sees of N aircraft, arrays of shape (N,), book-frame angles/rates."""
-
-    roll: np.ndarray
-    pitch: np.ndarray
-    heading: np.ndarray   # counter-clockwise from world +x (hut_mj convention)
-    p: np.ndarray
-    q: np.ndarray
-    r: np.ndarray
-    airspeed: np.ndarray
-    alpha: np.ndarray
-    beta: np.ndarray
-    altitude: np.ndarray  # centre of mass z, m
-    climb_rate: np.ndarray
-    position: np.ndarray  # (N, 3) centre of mass, world
-    velocity: np.ndarray  # (N, 3) centre of mass, world (ground-relative)
-
-    @property
-    def course(self) -> np.ndarray:
-        """Direction of the horizontal ground velocity, counter-clockwise from +x."""
-        return np.arctan2(self.velocity[:, 1], self.velocity[:, 0])
-
-
-class SetpointClippedWarning(UserWarning):
-    """A setpoint outside its airframe's envelope was clipped (said once per kind and autopilot)."""
-
-
-@dataclass(frozen=True)
-class SetpointReport:
-    """Which setpoints of the last ``command`` were clipped to the limits, (N,) masks."""
-
-    roll: np.ndarray
-    speed: np.ndarray
-    altitude: np.ndarray
-
-    @property
-    def any(self) -> bool:
-        return bool(self.roll.any() or self.speed.any() or self.altitude.any())
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product over the last axis (np.cross costs more for small arrays)."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-    return out
-
-
-def _matvec(m: np.ndarray, v: np.ndarray, transpose: bool = False) -> np.ndarray:
-    """``m @ v`` (or ``m^T @ v``) over the last axes of (..., 3, 3) and (..., 3), written out
-    element by element. ``np.einsum`` picks its inner loop by the array's size, so the same
-    row could round differently in a batch of 1 and a batch of N; elementwise products and
-    sums round the same at any size, which keeps the batch bit-identical to single copies."""
-    out = np.empty(np.broadcast_shapes(m.shape[:-1], v.shape))
-    for i in range(3):
-        row = m[..., :, i] if transpose else m[..., i, :]
-        out[..., i] = row[..., 0] * v[..., 0] + row[..., 1] * v[..., 1] + row[..., 2] * v[..., 2]
-    return out
-
-
-def _quat_to_matrix(quat: np.ndarray) -> np.ndarray:
-    """(..., 4) quaternions (w, x, y, z) to (..., 3, 3) rotation matrices."""
-    w, x, y, z = np.moveaxis(quat, -1, 0)
-    norm = np.sqrt(w * w + x * x + y * y + z * z)  # elementwise: the same rounding at any batch size
-    w, x, y, z = w / norm, x / norm, y / norm, z / norm
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
-
-
-class StateIndex:
-    """Index arrays to read every aircraft of a model out of qpos/qvel/plugin_state rows."""
-
-    def __init__(self, model: mujoco.MjModel, aircraft: Sequence[hut_mj.Aircraft]):
-        self.aircraft = list(aircraft)
-        self.qpos = np.array([a.qpos for a in aircraft])
-        self.dof = np.array([a.dof for a in aircraft])
-        self.cg = np.array([a.cg_offset for a in aircraft])
-        self.actuators = np.array([a.actuators for a in aircraft])  # (A, 4)
-        self.gust = np.array([model.plugin_stateadr[reference.instance_of(model, a.body)]
-                              if model.body_plugin[a.body] >= 0 else -1 for a in aircraft])
-        self.wind = np.array(model.opt.wind)
-
-    def measure(self, qpos: np.ndarray, qvel: np.ndarray,
-                plugin_state: np.ndarray | None) -> Measurement:
-        """Measure from state rows (S, nq), (S, nv), (S, nplugin_state); N = S x aircraft."""
-        pos = qpos[:, self.qpos[:, None] + np.arange(3)]            # (S, A, 3)
-        quat = qpos[:, self.qpos[:, None] + np.arange(3, 7)]
-        vel = qvel[:, self.dof[:, None] + np.arange(3)]
-        omega = qvel[:, self.dof[:, None] + np.arange(3, 6)]        # body frame, FLU
-        R = _quat_to_matrix(quat)                                   # (S, A, 3, 3)
-        arm = _matvec(R, self.cg)
-        cg_pos = pos + arm
-        omega_w = _matvec(R, omega)
-        cg_vel = vel + _cross(omega_w, arm)
-        air_w = cg_vel - self.wind
-        air_b = _matvec(R, air_w, transpose=True)                   # R^T v
-        if plugin_state is not None and (self.gust >= 0).all():
-            air_b = air_b - plugin_state[:, self.gust[:, None] + np.arange(3)]
-        u, v, w = air_b[..., 0], -air_b[..., 1], -air_b[..., 2]     # book frame
-        speed = np.sqrt(u * u + v * v + w * w)
-        safe = np.maximum(speed, 1e-9)
-        heading = np.arctan2(R[..., 1, 0], R[..., 0, 0])
-        pitch = np.arcsin(np.clip(R[..., 2, 0], -1, 1))
-        roll = np.arctan2(R[..., 2, 1], R[..., 2, 2])
-        flat = lambda x: x.reshape(-1)  # noqa: E731
-        return Measurement(
-            roll=flat(roll), pitch=flat(pitch), heading=flat(heading), p=flat(omega[..., 0]),
-            q=flat(-omega[..., 1]), r=flat(-omega[..., 2]), airspeed=flat(speed),
-            alpha=flat(np.arctan2(w, u)), beta=flat(np.arcsin(np.clip(v / safe, -1, 1))),
-            altitude=flat(cg_pos[..., 2]), climb_rate=flat(cg_vel[..., 2]),
-            position=cg_pos.reshape(-1, 3), velocity=cg_vel.reshape(-1, 3))
 
 
 class Autopilot:
@@ -189,15 +77,13 @@ class Autopilot:
         self.high = np.array([g.limits_high for g in gains])
         self.max_bank = np.array([g.design.max_bank for g in gains])
         self.max_pitch = np.array([g.design.max_pitch for g in gains])
-        self.alt_low = np.array([g.design.min_altitude for g in gains])
-        self.alt_high = np.array([g.design.max_altitude for g in gains])
-        self.speed_low = np.array([g.speed_band[0] for g in gains])
-        self.speed_high = np.array([g.speed_band[1] for g in gains])
+        self.limits = SetpointLimits(self.airframes, [dict(
+            max_bank=g.design.max_bank, speed_min=g.speed_band[0], speed_max=g.speed_band[1],
+            min_altitude=g.design.min_altitude, max_altitude=g.design.max_altitude)
+            for g in gains])
         self.roll_setpoint = np.zeros(self.n)
         self.speed_setpoint = self._g["cruise_speed"].copy()
-        self.altitude_setpoint = np.full(self.n, 500.0)
-        self.clipped_total = 0
-        self._warned: set[str] = set()
+        self.altitude_setpoint = np.full(self.n, INITIAL_ALTITUDE)
         self._update_feedforward()
         self.reset()
 
@@ -214,40 +100,16 @@ class Autopilot:
         Raises:
             ValueError: a non-finite setpoint (the message names the aircraft index).
         """
-        values = {}
-        for name, value in (("roll", roll), ("speed", speed), ("altitude", altitude)):
-            array = np.broadcast_to(np.asarray(value, dtype=float), (self.n,)).copy()
-            bad = np.flatnonzero(~np.isfinite(array))
-            if bad.size:
-                raise ValueError(
-                    f"non-finite {name} setpoint for aircraft {bad.tolist()} "
-                    f"({[self.airframes[i] for i in bad]}): {array[bad].tolist()}; "
-                    "setpoints must be finite numbers")
-            values[name] = array
-        clipped_roll = np.clip(values["roll"], -self.max_bank, self.max_bank)
-        clipped_speed = np.clip(values["speed"], self.speed_low, self.speed_high)
-        clipped_alt = np.clip(values["altitude"], self.alt_low, self.alt_high)
-        report = SetpointReport(roll=clipped_roll != values["roll"],
-                                speed=clipped_speed != values["speed"],
-                                altitude=clipped_alt != values["altitude"])
-        self.clipped_total += int(report.roll.sum() + report.speed.sum() + report.altitude.sum())
-        for name, mask, asked, applied, unit in (
-                ("roll", report.roll, values["roll"], clipped_roll, "rad"),
-                ("speed", report.speed, values["speed"], clipped_speed, "m/s"),
-                ("altitude", report.altitude, values["altitude"], clipped_alt, "m")):
-            if mask.any() and name not in self._warned:
-                self._warned.add(name)
-                i = int(np.flatnonzero(mask)[0])
-                warnings.warn(
-                    f"{name} setpoint {asked[i]:.6g} {unit} of aircraft {i} ({self.airframes[i]}) "
-                    f"is outside its envelope and was clipped to {applied[i]:.6g} {unit}"
-                    f"{f' ({int(mask.sum())} aircraft this call)' if mask.sum() > 1 else ''}; "
-                    f"said once per autopilot, later clips are counted in clipped_total",
-                    SetpointClippedWarning, stacklevel=2)
-        self.roll_setpoint, self.speed_setpoint = clipped_roll, clipped_speed
-        self.altitude_setpoint = clipped_alt
+        clipped, report = self.limits.apply(self.limits.stack(roll, speed, altitude))
+        self.roll_setpoint, self.speed_setpoint, self.altitude_setpoint = (
+            clipped[0].copy(), clipped[1].copy(), clipped[2].copy())
         self._update_feedforward()
         return report
+
+    @property
+    def clipped_total(self) -> int:
+        """Setpoints clipped so far (every kind, every aircraft)."""
+        return self.limits.clipped_total
 
     def reset(self, mask: np.ndarray | None = None) -> None:
         """Zero the integrators (of the aircraft in ``mask``, or all)."""
@@ -336,11 +198,13 @@ class Autopilot:
         return np.stack([aileron, elevator, rudder, throttle], axis=-1)
 
 
-class ClosedLoop:
+class ReferenceLoop:
     """An ``Autopilot`` flying every aircraft of a model: one MjData, or a Batch.
 
-    Each ``step()`` is one control period: measure, compute commands, write the controls, and
-    advance the physics by ``substeps`` = physics rate / control rate.
+    The NumPy reference of ``hut_mj.autopilot.ClosedLoop``, with its interface. Each control
+    period measures, computes the commands in NumPy, writes the controls and advances the
+    physics by ``substeps`` = physics rate / control rate. The model must not run the plugin:
+    build it without ``autopilot=True``, or the plugin is disengaged here.
 
     Args:
         model: a model from ``hut_mj.load_airframe`` or ``hut_mj.build_scene``.
@@ -360,8 +224,20 @@ class ClosedLoop:
         self.aircraft = hut_mj.aircraft_in(model)
         self.index = StateIndex(model, self.aircraft)
         self.nsim = sim.nsim if self.batched else 1
+        self.count = len(self.aircraft)
         self.autopilot = Autopilot([a.airframe for a in self.aircraft] * self.nsim, rate_hz)
+        self.n = self.autopilot.n
         self.last_commands = np.zeros((self.autopilot.n, 4))
+        self._disengage_plugin()
+
+    def _disengage_plugin(self) -> None:
+        from hut_mj import autopilot as plugin
+
+        for aircraft in self.aircraft:
+            instance = plugin.instance_of(self.model, aircraft)
+            if instance >= 0:
+                column = self.model.plugin_stateadr[instance] + plugin.STATE_FIELDS.index("engaged")
+                self.rows("plugin_state")[:, column] = 0.0
 
     def rows(self, field: str) -> np.ndarray:
         """An MjData field as (nsim, ...) rows: the batch's live state views, or the single
@@ -372,6 +248,16 @@ class ClosedLoop:
     @property
     def time(self) -> float:
         return float(self.rows("time")[0]) if self.batched else float(self.sim.time)
+
+    @property
+    def clipped_total(self) -> int:
+        return self.autopilot.clipped_total
+
+    @property
+    def setpoints(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(roll, speed, altitude) setpoints, flat (N,)."""
+        pilot = self.autopilot
+        return pilot.roll_setpoint, pilot.speed_setpoint, pilot.altitude_setpoint
 
     def measure(self) -> Measurement:
         state = self.rows("plugin_state") if self.model.npluginstate else None
@@ -384,6 +270,10 @@ class ClosedLoop:
                                            (self.nsim, len(self.aircraft))), shape)
                 for v in (roll, speed, altitude)]
         return self.autopilot.command(*flat)
+
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        """Zero the integrators (of the controllers in ``mask``, flat (N,), or all)."""
+        self.autopilot.reset(mask)
 
     def step(self, periods: int = 1) -> None:
         for _ in range(periods):

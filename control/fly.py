@@ -16,7 +16,8 @@ import mujoco
 import numpy as np
 
 import hut_mj
-from control.autopilot import ClosedLoop
+from control.autopilot import ReferenceLoop
+from hut_mj.autopilot import ClosedLoop
 from hut_mj.outputs import write_atomic
 from hut_mj.trim import trim
 
@@ -100,21 +101,30 @@ class FlightLog:
         return write_atomic(path, buffer.getvalue())
 
 
+ENGINES = ("plugin", "reference")
+
+
 def fly(airframe: str, schedule: Sequence[Setpoint], duration: float,
-        start_altitude: float = 500.0, rate_hz: float = 50.0) -> FlightLog:
+        start_altitude: float = 500.0, rate_hz: float = 50.0,
+        engine: str = "plugin") -> FlightLog:
     """Fly ``airframe`` from trimmed level cruise at ``start_altitude`` through ``schedule``.
 
     Before the schedule's first time the aircraft holds its trim (level, cruise speed,
-    start altitude).
+    start altitude). ``engine`` "plugin" flies the hut.autopilot plugin inside mj_step,
+    "reference" the NumPy reference (``control.autopilot``) on the same airframe.
     """
     if not duration > 0:
         raise ValueError(f"duration must be positive, got {duration}")
-    model = hut_mj.load_airframe(airframe)
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    model = hut_mj.load_airframe(airframe, autopilot=engine == "plugin",
+                                 autopilot_rate_hz=rate_hz)
     aircraft = hut_mj.find_aircraft(model)
     data = mujoco.MjData(model)
     trim(model, aircraft, aircraft.envelope.cruise_speed).apply(
         model, data, aircraft, position=(0.0, 0.0, start_altitude))
-    loop = ClosedLoop(model, data, rate_hz=rate_hz)
+    loop = (ClosedLoop(model, data) if engine == "plugin"
+            else ReferenceLoop(model, data, rate_hz=rate_hz))
     pending = sorted(schedule, key=lambda s: s.time)
     loop.command(0.0, aircraft.envelope.cruise_speed, start_altitude)
     rows = []
@@ -123,15 +133,15 @@ def fly(airframe: str, schedule: Sequence[Setpoint], duration: float,
             s = pending.pop(0)
             loop.command(s.roll, s.speed, s.altitude)
         m = loop.measure()
-        ap = loop.autopilot
+        roll_c, speed_c, altitude_c = (v[0] for v in loop.setpoints)
         loop.step()
         c = loop.last_commands[0]
         rows.append((m.position[0, 0], m.position[0, 1], m.position[0, 2], m.roll[0],
                      m.pitch[0], m.heading[0], m.course[0], m.airspeed[0], m.alpha[0], m.beta[0],
-                     ap.roll_setpoint[0], ap.speed_setpoint[0], ap.altitude_setpoint[0], *c))
+                     roll_c, speed_c, altitude_c, *c))
     a = np.array(rows)
     t = np.arange(len(a)) / rate_hz
-    return FlightLog(t, *a.T, clipped=loop.autopilot.clipped_total)
+    return FlightLog(t, *a.T, clipped=loop.clipped_total)
 
 
 @dataclass(frozen=True)

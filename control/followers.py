@@ -3,32 +3,31 @@
 A follower is any object with ``reset()`` and ``__call__(observation) -> action``: the
 observation is the flocking dict (``state`` of shape (9 F,) for one environment or (N, 9 F) for
 N batched copies), the action (2 F,) or (N, 2 F) per follower (roll setpoint rad, speed setpoint
-m/s), inside the task's bounds. The same object drives ``hut_mj.suite.load("flocking", ...)``
-and ``hut_mj.suite.batched.BatchedEnv``.
+m/s), inside the task's bounds (the layout: ``control.observations.flocking``). The same
+object drives ``hut_mj.suite.load("flocking", ...)`` and ``hut_mj.suite.batched.BatchedEnv``.
 
 Baselines of the paper (sec. 6.3, Fig. 10c):
   - ``imitation``: copy the leader's roll setpoint (which it broadcasts) and its speed;
   - ``greedy``: try every action of a discretised set through the reduced model of UAV_Z for
     one decision interval, with the leader predicted at constant roll and speed, and take the
     one of highest immediate reward.
-``control.mpc`` adds the MPC and ``rl`` the learned CACER and DDPG followers; ``resolve`` finds
-any of them by name, a checkpoint by path, or a user's factory given as ``module:attribute``.
+Both register in ``control.registry`` (domain ``flocking``); ``control.mpc`` adds the MPC and
+``rl.providers`` the learned CACER and DDPG followers, and ``hut_mj.policies.resolve`` finds any
+of them by name, a checkpoint by path, or a user's factory given as ``module:attribute``.
 """
 
 from __future__ import annotations
 
-import importlib
 import math
-from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
 
-from control import reduced
-from hut_mj.suite import flocking
+from control import reduced, registry
+from control.observations import flocking
 
 GRAVITY = 9.81
-STATE_SIZE = 9
+STATE_SIZE = flocking.STATE_SIZE
 
 
 class Follower(Protocol):
@@ -51,8 +50,7 @@ def _out(actions: np.ndarray, batched: bool) -> np.ndarray:
 
 
 def speed_band() -> tuple[float, float]:
-    low, high = flocking.Flocking().speed_band
-    return float(low), float(high)
+    return flocking.speed_band()
 
 
 class Imitation:
@@ -115,7 +113,7 @@ def predict_relative(state: np.ndarray, horizon: float, steps: int = 10,
 
 def flocking_reward(distance: np.ndarray, heading_diff: np.ndarray,
                     ring=flocking.RING) -> np.ndarray:
-    """The flocking task's reward for one follower (see ``hut_mj.suite.flocking``)."""
+    """The flocking task's reward for one follower (see ``control.observations.flocking``)."""
     d1, d2 = ring
     outside = np.maximum(np.maximum(distance - d2, d1 - distance), 0.0)
     return -outside / d2 - flocking.HEADING_WEIGHT * np.abs(heading_diff) / math.pi
@@ -132,7 +130,7 @@ class Greedy:
     """
 
     def __init__(self, rolls_deg=(-30, -20, -10, 0, 10, 20, 30), speeds=(-4.0, 0.0, 4.0),
-                 interval: float = flocking.Flocking.decision_interval):
+                 interval: float = flocking.DECISION_INTERVAL):
         self.rolls = np.radians(np.asarray(rolls_deg, float))
         self.speed_offsets = np.asarray(speeds, float)
         self.interval = interval
@@ -158,57 +156,7 @@ class Greedy:
         return _out(np.stack([roll, take(speed_c)], axis=-1), batched)
 
 
-def _mpc(**kwargs):
-    from control.mpc import MPCFollower
-
-    return MPCFollower(**kwargs)
-
-
-def _learned(algo: str) -> Callable[..., Follower]:
-    def factory(**kwargs):
-        from rl.policies import follower  # torch only when a learned follower is asked for
-
-        return follower(kwargs.get("checkpoint", algo))
-    return factory
-
-
-#: followers by name: factories taking keyword arguments
-FOLLOWERS: dict[str, Callable[..., Follower]] = {"mpc": _mpc, "greedy": Greedy,
-                                                 "imitation": Imitation,
-                                                 "cacer": _learned("cacer"),
-                                                 "ddpg": _learned("ddpg")}
-
-
-def register(name: str, factory: Callable[..., Follower]) -> None:
-    """Make a follower available by name (``rl`` registers its learned policies here)."""
-    FOLLOWERS[name] = factory
-
-
-def resolve(spec: str) -> Follower:
-    """A follower from a name (``mpc``, ``greedy``, ``imitation``, the shipped ``cacer`` and
-    ``ddpg``, or a registered one), a CACER/DDPG checkpoint path (``*.pt``), or a
-    ``module:attribute`` factory (called with no arguments).
-
-    Raises:
-        ValueError: unknown names or unimportable factories (the message lists what exists).
-        FileNotFoundError, rl.checkpoint.CheckpointError: a missing or unusable checkpoint.
-    """
-    if spec in FOLLOWERS:
-        return FOLLOWERS[spec]()
-    if spec.endswith(".pt"):
-        from rl.policies import follower
-
-        return follower(spec)
-    if ":" in spec:
-        module_name, _, attribute = spec.partition(":")
-        try:
-            factory = getattr(importlib.import_module(module_name), attribute)
-        except (ImportError, AttributeError) as error:
-            raise ValueError(f"cannot load follower {spec!r}: {error}") from None
-        follower = factory()
-        if not callable(follower) or not hasattr(follower, "reset"):
-            raise ValueError(f"{spec!r} did not return a follower (an object with reset() and "
-                             "__call__(observation))")
-        return follower
-    raise ValueError(f"unknown follower {spec!r}; available: {', '.join(sorted(FOLLOWERS))}, "
-                     "or a module:factory path")
+registry.register("imitation", Imitation, domain="flocking",
+                  summary="copy the leader's broadcast roll setpoint and its speed")
+registry.register("greedy", Greedy, domain="flocking",
+                  summary="one-step look-ahead through the reduced model")

@@ -273,3 +273,49 @@ def design_gains(airframe: str) -> Gains:
         schedule_elevator=tuple(t.elevator for t in trims),
         trim_alpha=cruise.alpha, cruise_speed=cruise.airspeed, limits_low=lo, limits_high=hi,
         design=spec)
+
+
+def gains_record(airframe: str) -> dict:
+    """The gains file of ``airframe`` as a JSON-ready record: what the ``hut.autopilot`` plugin
+    is configured from (``hut_mj.autopilot.SCALAR_KEYS`` and ``SCHEDULE_KEYS``)."""
+    from hut_mj.autopilot import SCALAR_KEYS, SCHEDULE_KEYS
+
+    g = design_gains(airframe)
+    values = {**{k: v for k, v in asdict(g).items() if k in SCALAR_KEYS or k in SCHEDULE_KEYS},
+              "max_bank": g.design.max_bank, "max_pitch": g.design.max_pitch,
+              "min_altitude": g.design.min_altitude, "max_altitude": g.design.max_altitude,
+              "speed_min": g.speed_band[0], "speed_max": g.speed_band[1]}
+    record = {"airframe": airframe,
+              "generated_by": "hut gains --write (control.gains.design_gains); do not edit"}
+    record.update({k: float(values[k]) for k in SCALAR_KEYS})
+    record.update({k: [float(v) for v in values[k]] for k in SCHEDULE_KEYS})
+    return record
+
+
+def stale_gains_files() -> list[str]:
+    """Airframes whose gains file is missing or differs from what ``design_gains`` designs."""
+    from hut_mj.autopilot import GainsFileError, load_gains
+
+    stale = []
+    for airframe in DESIGNS:
+        try:
+            current = load_gains(airframe)
+        except GainsFileError:
+            stale.append(airframe)
+            continue
+        wanted = gains_record(airframe)
+        if any(current[k] != (tuple(v) if isinstance(v, list) else v)
+               for k, v in wanted.items() if k in current):
+            stale.append(airframe)
+    return stale
+
+
+def write_gains_file(airframe: str, path=None):
+    """Write the gains file of ``airframe`` (atomically) and return its path; by default the
+    package's ``models/autopilot/<airframe>.json``, which the plugin loads."""
+    from hut_mj.autopilot import gains_path
+    from hut_mj.outputs import write_json
+
+    target = gains_path(airframe) if path is None else path
+    write_json(target, gains_record(airframe))
+    return target

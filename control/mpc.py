@@ -42,9 +42,10 @@ Formulation (one problem per follower and copy, solved every decision, ``dt`` = 
   decision if there is one, else roll 0 at the leader's speed, clipped to the input and rate
   limits. ``__call__`` never raises on a solver failure.
 
-The formulation and its tuning are an ``MPCConfig``. ``hut_mj.bench.mpc`` (``hut bench mpc``,
-also importable here as ``bench_mpc`` / ``format_bench``) times the MPC against the IPOPT
-baseline on a recorded episode.
+The formulation and its tuning are an ``MPCConfig``. ``hut_mj.bench.mpc`` (``hut bench mpc``;
+its goals ``MPC_GOAL_MEDIAN_MS`` / ``MPC_GOAL_P95_MS`` and table ``format_mpc`` live there too)
+times the MPC against the IPOPT baseline on a recorded episode. The follower registers in
+``control.registry`` as ``mpc`` (domain ``flocking``).
 """
 
 from __future__ import annotations
@@ -57,13 +58,8 @@ from typing import Any
 
 import numpy as np
 
-from control import reduced
-# the benchmark lives in hut_mj.bench; its names stay importable from here
-from hut_mj.bench import MPC_GOAL_MEDIAN_MS as GOAL_MEDIAN_MS  # noqa: F401
-from hut_mj.bench import MPC_GOAL_P95_MS as GOAL_P95_MS  # noqa: F401
-from hut_mj.bench import format_mpc as format_bench  # noqa: F401
-from hut_mj.bench import mpc as bench_mpc  # noqa: F401
-from hut_mj.suite import flocking
+from control import reduced, registry
+from control.observations import flocking
 
 GRAVITY = reduced.GRAVITY
 NX = 6   # reduced state
@@ -102,7 +98,7 @@ class MPCConfig:
 
     Attributes:
         horizon: predicted decisions (8: 4 s at ``dt`` = 0.5 s).
-        dt: decision interval of the task (s, ``flocking.Flocking``'s).
+        dt: decision interval of the task (s, ``control.observations.flocking``'s).
         weights: cost weights.
         roll_step: largest roll setpoint change per decision (rad, 15 deg).
         speed_step: largest speed setpoint change per decision (m/s).
@@ -126,7 +122,7 @@ class MPCConfig:
     """
 
     horizon: int = 8
-    dt: float = flocking.Flocking.decision_interval
+    dt: float = flocking.DECISION_INTERVAL
     weights: MPCWeights = MPCWeights()
     roll_step: float = math.radians(15)
     speed_step: float = 3.0
@@ -488,3 +484,7 @@ class MPCFollower:
         self._rate[i] = 0.0
         self._plan[i] = np.nan
         return command
+
+
+registry.register("mpc", MPCFollower, domain="flocking",
+                  summary="nonlinear MPC over the reduced model (CasADi)")

@@ -1,4 +1,4 @@
-"""Classical baselines for ``pathplan/navigate`` and the harness that scores any planner on it.
+"""Classical baselines for ``pathplan/navigate``.
 
 The D3QN planner of the paper (sec. 5.2) learns to fly from the situation map to the
 destination while keeping out of radar and SAM coverage. Two classical references bracket it:
@@ -13,8 +13,10 @@ A policy here is any object with ``reset()`` and ``__call__(observation) -> acti
 flocking followers of ``control.followers``: ``observation`` is the task's dict for one
 environment (``situation`` (84, 84, 12) uint8, ``state`` (6,) or (8,), see below) or for N
 batched copies (leading axis N), and the action the roll setpoint index (0, 1, 2 = -15, 0,
-+15 deg) as an int, or an (N,) int array. The same object drives
-``hut_mj.suite.load("pathplan", "navigate")`` and ``hut_mj.suite.batched.BatchedEnv``.
++15 deg) as an int, or an (N,) int array (the layout: ``control.observations.pathplan``). The
+same object drives ``hut_mj.suite.load("pathplan", "navigate")`` and
+``hut_mj.suite.batched.BatchedEnv``; both register in ``control.registry`` (domain
+``pathplan``).
 
 Geometry read from the observation (see ``hut_mj.situation``): the map is north-up (row 0 is
 the north edge, columns grow to the east) with square pixels; the UAV is a 3x3 green square and
@@ -30,27 +32,24 @@ only used to turn the metric look-ahead into pixels, and is measured on the obse
 happens to size its ``MapFrame``: it holds for any map a task draws, and where it is coarse
 (near the destination) both policies steer from ``state`` alone.
 
-``evaluate`` flies N seeded episodes as N copies of ``BatchedEnv`` and scores each copy's first
-episode: arrival / shot down / time-out, threat exposure (integral of Ts at the UAV, s), time in
-radar and in SAM coverage (s), path length (m) and decisions; ``compare`` does that for several
-policies on the same seeds and ``format_table`` prints the result.
+Scoring a planner on seeded episodes is ``hut_mj.suite.scoring.evaluate_pathplan``; comparing
+several, and the table, ``hut_mj.evaluation.pathplan``.
 """
 
 from __future__ import annotations
 
 import heapq
 import math
-import time
 from collections import OrderedDict
 
 import numpy as np
 
-from hut_mj.suite import pathplan
-from hut_mj.suite.batched import BatchedEnv
+from control import registry
+from control.observations import pathplan
 
 GRAVITY = 9.81
 STATE_SIZE = 6  # state columns every policy here needs
-COURSE = 6      # cos, sin of the course in the map frame, where the task's state has them
+COURSE = pathplan.COLUMN["course_cos"]  # cos, sin of the map-frame course, where the state has them
 _NEIGHBOURS = tuple((dr, dc, math.hypot(dr, dc)) for dr in (-1, 0, 1) for dc in (-1, 0, 1)
                     if dr or dc)
 
@@ -342,167 +341,7 @@ class AStar:
         return _out(actions, batched)
 
 
-# ---------------------------------------------------------------------- evaluation
-
-FIGURES = ("arrived", "shot_down", "timed_out", "threat_exposure", "radar_time", "sam_time",
-           "path_length", "decisions", "episode_return")
-
-
-def _check_count(name: str, value, minimum: int) -> int:
-    try:
-        ok = not isinstance(value, bool) and int(value) == value and value >= minimum
-    except (TypeError, ValueError, OverflowError):
-        ok = False
-    if not ok:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
-def _check_policy(policy, name: str = "policy") -> None:
-    if not callable(policy) or not callable(getattr(policy, "reset", None)):
-        raise ValueError(f"{name} must have reset() and __call__(observation), got {policy!r}")
-
-
-def evaluate(policy, episodes: int, seed: int, task_kwargs=None, progress: bool = False,
-             nthread: int = 0) -> dict:
-    """Score ``policy`` on ``episodes`` seeded ``pathplan/navigate`` episodes.
-
-    The episodes, seeded ``seed .. seed + episodes - 1``, run as the copies of one
-    ``BatchedEnv``; each copy counts for its first episode only (the env auto-resets a copy
-    that ends, and that copy is stepped on, but ignored, until every copy has ended once).
-    Per episode:
-
-      - ``arrived``: the last reward holds the +10 arrival bonus (``pathplan.ARRIVAL_REWARD``;
-        the zone penalties are at most -4, so a last reward above 10 - 4 - 1 is arrival);
-      - ``shot_down``: ended by the task (discount 0) without arrival;
-      - ``timed_out``: ended by the time limit (discount 1); exactly one of the three holds;
-      - ``threat_exposure`` (s): sum over decisions of Ts at the UAV after the decision times
-        the decision interval (the Ts the shoot-down draw used; the terminal observation for
-        the last decision);
-      - ``radar_time`` / ``sam_time`` (s): decisions rewarded -2 (inside a radar range only)
-        / -4 (inside a SAM kill zone), times the interval, with the arrival bonus removed;
-      - ``path_length`` (m): airspeed integrated over the episode (trapezoid rule per
-        decision). [design] With no wind and altitude held that is the ground track, and it
-        needs nothing the observation lacks (the world positions of a copy that ended are
-        already those of its next episode);
-      - ``decisions`` and ``episode_return`` (sum of rewards).
-
-    Args:
-        policy: ``reset()`` + ``__call__(batched observation) -> (N,) actions``; it always
-            sees all N copies.
-        episodes: number of episodes (>= 1).
-        seed: first seed (integer >= 0).
-        task_kwargs: ``PathPlan`` keyword arguments (distance, radars, sams).
-        progress: show a progress bar over decisions.
-        nthread: MuJoCo batch threads (0: all cores).
-
-    Returns:
-        dict: ``per_episode`` (figure -> list, one per episode), ``summary`` (success_rate,
-        shot_down_rate, timed_out_rate and, for every numeric figure, its mean and std), the
-        seeds, task_kwargs, decision interval and ``wall_seconds``.
-    """
-    episodes = _check_count("episodes", episodes, 1)
-    seed = _check_count("seed", seed, 0)
-    _check_policy(policy)
-    if task_kwargs is not None and not isinstance(task_kwargs, dict):
-        raise ValueError(f"task_kwargs must be a dict or None, got {task_kwargs!r}")
-    t0 = time.perf_counter()
-    env = BatchedEnv("pathplan", "navigate", episodes, seed=seed, task_kwargs=task_kwargs,
-                     nthread=nthread)
-    dt = env.core.decision_interval
-    step = env.reset()
-    policy.reset()
-    active = np.ones(episodes, bool)
-    figures = {name: np.zeros(episodes, bool if name in FIGURES[:3] else float)
-               for name in FIGURES}
-    speed = step.observation["state"][:, 4].copy()
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=env.step_limit, desc="evaluate pathplan")
-    while active.any():
-        actions = np.asarray(policy(step.observation)).reshape(episodes)
-        step = env.step(actions)
-        last = step.last()
-        after = step.observation["state"]
-        if step.final_observation is not None:
-            after = np.where(last[:, None], step.final_observation["state"], after)
-        reward = step.reward
-        arrived = last & (reward > pathplan.ARRIVAL_REWARD + pathplan.SAM_REWARD - 1.0)
-        penalty = reward - np.where(arrived, pathplan.ARRIVAL_REWARD, 0.0)
-        on = active
-        figures["threat_exposure"][on] += after[on, 5] * dt
-        figures["radar_time"][on] += np.isclose(penalty, pathplan.RADAR_REWARD)[on] * dt
-        figures["sam_time"][on] += np.isclose(penalty, pathplan.SAM_REWARD)[on] * dt
-        figures["path_length"][on] += 0.5 * (speed + after[:, 4])[on] * dt
-        figures["decisions"][on] += 1
-        figures["episode_return"][on] += reward[on]
-        done = on & last
-        figures["arrived"][done] = arrived[done]
-        figures["shot_down"][done] = ~arrived[done] & (step.discount[done] == 0.0)
-        figures["timed_out"][done] = ~arrived[done] & (step.discount[done] != 0.0)
-        active &= ~last
-        speed = step.observation["state"][:, 4].copy()  # fresh episodes start from here
-        if bar is not None:
-            bar.update(1)
-    if bar is not None:
-        bar.close()
-    per_episode = {name: (value.astype(int).tolist() if name == "decisions"
-                          else value.tolist()) for name, value in figures.items()}
-    summary = dict(success_rate=float(figures["arrived"].mean()),
-                   shot_down_rate=float(figures["shot_down"].mean()),
-                   timed_out_rate=float(figures["timed_out"].mean()))
-    for name in FIGURES[3:]:
-        summary[name] = dict(mean=float(figures[name].mean()), std=float(figures[name].std()))
-    return dict(episodes=episodes, seeds=list(range(seed, seed + episodes)),
-                task_kwargs=dict(task_kwargs or {}), decision_interval=dt,
-                per_episode=per_episode, summary=summary,
-                wall_seconds=time.perf_counter() - t0)
-
-
-def compare(policies: dict, episodes: int = 20, seed: int = 0, task_kwargs=None,
-            progress: bool = False) -> dict:
-    """``evaluate`` every policy on the same seeded episodes.
-
-    Args:
-        policies: name -> policy (at least one).
-        episodes, seed, task_kwargs, progress: as for ``evaluate``.
-
-    Returns:
-        dict with ``policies`` (the names, in order), ``episodes``, ``seeds``, ``task_kwargs``
-        and ``results[name]`` (that policy's ``evaluate`` dict).
-    """
-    if not isinstance(policies, dict) or not policies:
-        raise ValueError("policies must be a non-empty dict of name -> policy")
-    episodes = _check_count("episodes", episodes, 1)
-    seed = _check_count("seed", seed, 0)
-    for name, policy in policies.items():  # fail before any episode
-        _check_policy(policy, f"policy {name!r}")
-    results = {name: evaluate(policy, episodes, seed, task_kwargs, progress)
-               for name, policy in policies.items()}
-    return dict(policies=list(policies), episodes=episodes,
-                seeds=list(range(seed, seed + episodes)), task_kwargs=dict(task_kwargs or {}),
-                results=results)
-
-
-def format_table(result: dict) -> str:
-    """A plain-text table of a ``compare`` result (or of one ``evaluate`` result)."""
-    if "summary" in result:  # one evaluate() result
-        result = dict(policies=["policy"], episodes=result["episodes"], seeds=result["seeds"],
-                      results={"policy": result})
-    head = (f"{'policy':12} {'success':>8} {'shot':>6} {'timeout':>8} {'exposure (s)':>13} "
-            f"{'std':>6} {'radar (s)':>10} {'SAM (s)':>8} {'path (m)':>9} {'decisions':>10} "
-            f"{'wall (s)':>9}")
-    lines = [head, "-" * len(head)]
-    for name in result["policies"]:
-        r = result["results"][name]
-        s = r["summary"]
-        lines.append(f"{name:12} {100 * s['success_rate']:7.1f}% {100 * s['shot_down_rate']:5.1f}%"
-                     f" {100 * s['timed_out_rate']:7.1f}% {s['threat_exposure']['mean']:13.2f} "
-                     f"{s['threat_exposure']['std']:6.2f} {s['radar_time']['mean']:10.1f} "
-                     f"{s['sam_time']['mean']:8.1f} {s['path_length']['mean']:9.0f} "
-                     f"{s['decisions']['mean']:10.1f} {r['wall_seconds']:9.1f}")
-    lines.append(f"({result['episodes']} episodes per policy, seeds {result['seeds'][0]}.."
-                 f"{result['seeds'][-1]}, the same for every policy; means over episodes)")
-    return "\n".join(lines)
+registry.register("astar", AStar, domain="pathplan",
+                  summary="A* on the situation map's threat field, followed by pure pursuit")
+registry.register("straight", StraightLine, domain="pathplan",
+                  summary="steer straight at the destination, ignoring the threats")

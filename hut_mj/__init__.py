@@ -1,7 +1,8 @@
 """hut-mj: a physics-grounded simulator for human-UAV teamwork on MuJoCo.
 
-Importing the package builds (once, cached) and registers the ``hut.aero`` engine plugin, so
-``mujoco.MjModel.from_xml_path("models/uav_z.xml")`` works after ``import hut_mj``.
+Importing the package builds (once, cached) and registers the ``hut.aero`` and ``hut.autopilot``
+engine plugins, so ``mujoco.MjModel.from_xml_path("models/uav_z.xml")`` works after
+``import hut_mj``.
 """
 
 import hut_mj.aero.build as _build

@@ -55,30 +55,42 @@ def _airframe_xml(airframe: str, aero: bool) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def _spec(airframe: str, aero: bool) -> mujoco.MjSpec:
+def _spec(airframe: str, aero: bool, autopilot: bool = False,
+          autopilot_rate_hz: float = 50.0) -> mujoco.MjSpec:
     _build.load()
-    return mujoco.MjSpec.from_string(_airframe_xml(airframe, aero))
+    spec = mujoco.MjSpec.from_string(_airframe_xml(airframe, aero))
+    if autopilot:
+        from hut_mj.autopilot import add_instance  # it imports this module
+
+        add_instance(spec, airframe, rate_hz=autopilot_rate_hz)
+    return spec
 
 
-def load_airframe(name: str, aero: bool = True) -> mujoco.MjModel:
+def load_airframe(name: str, aero: bool = True, autopilot: bool = False,
+                  autopilot_rate_hz: float = 50.0) -> mujoco.MjModel:
     """Load one airframe (``"mav"``, ``"uav_z"`` or ``"uav_zd"``) as a compiled model.
 
     Args:
         name: the airframe.
         aero: keep the hut.aero plugin; False gives the same rigid bodies and actuators with no
             aerodynamics (ballistic flight, and the plugin-cost benchmark).
+        autopilot: add the hut.autopilot plugin, configured from the airframe's gains file
+            (``hut_mj.autopilot``): it then writes the actuators' controls from setpoints in
+            plugin_state, inside ``mj_step``.
+        autopilot_rate_hz: the plugin's control rate; must divide the physics rate.
 
     Returns:
         The MjModel; its aircraft body is named after the airframe.
 
     Raises:
         ValueError: unknown airframe, or a bad MJCF (MuJoCo's or hut.aero's message).
+        hut_mj.autopilot.GainsFileError: ``autopilot`` and a missing or bad gains file.
     """
-    return _spec(name, aero).compile()
+    return _spec(name, aero, autopilot, autopilot_rate_hz).compile()
 
 
 def build_scene(aircraft: Sequence[tuple[str, str]] = TEAM, aero: bool = True,
-                ground: bool = True) -> mujoco.MjModel:
+                ground: bool = True, autopilot: bool = False) -> mujoco.MjModel:
     """Compile a scene with several aircraft.
 
     Each airframe is attached with the prefix ``"<name>/"``: aircraft ``UAVz1`` has body
@@ -88,9 +100,11 @@ def build_scene(aircraft: Sequence[tuple[str, str]] = TEAM, aero: bool = True,
         aircraft: (name, airframe) pairs; the default is the paper's team of five.
         aero: keep the hut.aero plugin on every aircraft.
         ground: add a ground plane (visual only: aircraft geoms do not collide).
+        autopilot: add every aircraft's hut.autopilot instance (``load_airframe``).
 
     Raises:
         ValueError: duplicate or empty aircraft names, or an unknown airframe.
+        hut_mj.autopilot.GainsFileError: ``autopilot`` and a missing or bad gains file.
     """
     names = [n for n, _ in aircraft]
     if not names:
@@ -115,6 +129,11 @@ def build_scene(aircraft: Sequence[tuple[str, str]] = TEAM, aero: bool = True,
     for name, airframe in aircraft:
         child = _spec(airframe, aero)
         scene.attach(child, prefix=f"{name}/", frame=scene.worldbody.add_frame())
+    if autopilot:
+        from hut_mj.autopilot import add_instance  # it imports this module
+
+        for name, airframe in aircraft:
+            add_instance(scene, airframe, prefix=f"{name}/")
     return scene.compile()
 
 

@@ -127,64 +127,83 @@ def format_physics(result: dict) -> str:
     return "\n".join(lines)
 
 
+AUTOPILOT_GOAL_RATIO = 0.8  # with the autopilot plugin over bare physics
+#: issue 19's figures for ``hut bench suites``: a single flocking env's real-time factor, batched
+#: flocking follower-seconds and batched mission aircraft-seconds per wall second
+SUITES_GOALS = dict(flocking_single_realtime=500.0, flocking_batch=8000.0, mission_batch=20000.0)
+
+
 def autopilot(nsim: int = 256, seconds: float = 20.0, repeats: int = 5, quick: bool = False,
               progress: bool = True) -> dict:
-    """Cost of the autopilot in the loop: simulated seconds per wall second of one UAV_Z and
-    of ``nsim`` batched UAV_Zs, each with the autopilot (50 Hz, vectorised over the batch) and
-    without it (the same 50 Hz loop writing fixed controls), medians of ``repeats``."""
-    from control.autopilot import ClosedLoop
+    """Cost of the autopilot in the loop: simulated seconds per wall second of one UAV_Z and of
+    ``nsim`` batched UAV_Zs, flown three ways in decisions of 0.5 s (25 control periods, one call
+    into MuJoCo each, as the suites step): under the ``hut.autopilot`` plugin (inside
+    ``mj_step``), as bare physics (the same model without the plugin, controls held), and under
+    the NumPy reference autopilot (``control.autopilot``, a Python round trip every 20 ms).
+    The variants run interleaved, repeat after repeat; figures are medians of ``repeats``."""
+    from control.autopilot import ReferenceLoop
+    from hut_mj.autopilot import ClosedLoop
 
     if quick:
         seconds, repeats = 1.0, 1
-    model = hut_mj.load_airframe("uav_z")
-    start = _cruise_state(model)
-    periods = int(round(seconds * 50))
-    substeps = int(round(1 / (50 * model.opt.timestep)))
-    rates: dict[tuple[str, bool], list[float]] = {}
-    jobs = [(mode, on) for mode in ("single", "batch") for on in (True, False)]
+    models = {"plugin": hut_mj.load_airframe("uav_z", autopilot=True),
+              "bare": hut_mj.load_airframe("uav_z"), "reference": hut_mj.load_airframe("uav_z")}
+    start = _cruise_state(models["bare"])
+    decision = 25  # control periods per call
+    calls = max(1, int(round(seconds * 50 / decision)))
+    seconds = calls * decision / 50
+    substeps = int(round(1 / (50 * models["bare"].opt.timestep)))
+    engines = ("plugin", "bare", "reference")
+    rates: dict[tuple[str, str], list[float]] = {}
+    jobs = [(mode, engine) for mode in ("single", "batch") for engine in engines]
     for _ in tqdm(range(repeats), desc="bench autopilot", disable=not progress):
-        for mode, on in jobs:
+        for mode, engine in jobs:
+            model = models[engine]
             if mode == "single":
-                sim = mujoco.MjData(model)
-                sim.qpos[:], sim.qvel[:], sim.act[:], sim.ctrl[:] = (
-                    start.qpos, start.qvel, start.act, start.ctrl)
-                n = 1
+                sim, n = mujoco.MjData(model), 1
             else:
-                sim = mjbatch.Batch(model, nsim=nsim, nthread=0)
-                sim.qpos[:], sim.qvel[:], sim.act[:], sim.ctrl[:] = (
-                    start.qpos, start.qvel, start.act, start.ctrl)
-                n = nsim
-            loop = ClosedLoop(model, sim)
-            loop.command(0.2, 26.0, 1000.0)
+                sim, n = mjbatch.Batch(model, nsim=nsim, nthread=0), nsim
+            sim.qpos[:], sim.qvel[:], sim.act[:], sim.ctrl[:] = (
+                start.qpos, start.qvel, start.act, start.ctrl)
+            loop = None
+            if engine != "bare":
+                loop = (ClosedLoop if engine == "plugin" else ReferenceLoop)(model, sim)
+                loop.command(0.2, 26.0, 1000.0)
             t0 = time.perf_counter()
-            if on:
-                loop.step(periods)
-            else:
-                ctrl = sim.ctrl if mode == "batch" else sim.ctrl[None]
-                for _ in range(periods):
-                    ctrl[:, :] = start.ctrl
-                    if mode == "batch":
-                        sim.step(nstep=substeps)
-                    else:
-                        mujoco.mj_step(model, sim, nstep=substeps)
-            rates.setdefault((mode, on), []).append(n * seconds / (time.perf_counter() - t0))
-    cases = [dict(mode=mode, autopilot=on, aircraft=nsim if mode == "batch" else 1,
-                  aircraft_seconds_per_second=statistics.median(rates[(mode, on)]))
-             for mode, on in jobs]
-    ratio = {mode: statistics.median(rates[(mode, True)]) / statistics.median(rates[(mode, False)])
-             for mode in ("single", "batch")}
-    return dict(benchmark="autopilot", control_rate_hz=50, physics_rate_hz=1 / model.opt.timestep,
-                seconds=seconds, repeats=repeats, cases=cases, ratio_with_over_without=ratio,
+            for _ in range(calls):
+                if loop is not None:
+                    loop.step(decision)
+                elif mode == "batch":
+                    sim.step(nstep=decision * substeps)
+                else:
+                    mujoco.mj_step(model, sim, nstep=decision * substeps)
+            rates.setdefault((mode, engine), []).append(n * seconds / (time.perf_counter() - t0))
+    median = {key: statistics.median(value) for key, value in rates.items()}
+    cases = [dict(mode=mode, autopilot=engine, aircraft=nsim if mode == "batch" else 1,
+                  aircraft_seconds_per_second=median[(mode, engine)]) for mode, engine in jobs]
+    ratio = {mode: median[(mode, "plugin")] / median[(mode, "bare")] for mode in ("single", "batch")}
+    speedup = {mode: median[(mode, "plugin")] / median[(mode, "reference")]
+               for mode in ("single", "batch")}
+    return dict(benchmark="autopilot", control_rate_hz=50,
+                physics_rate_hz=1 / models["bare"].opt.timestep, seconds=seconds,
+                repeats=repeats, cases=cases, ratio_with_over_without=ratio,
+                plugin_over_reference=speedup, goal_ratio=AUTOPILOT_GOAL_RATIO,
+                meets_goal=all(r >= AUTOPILOT_GOAL_RATIO for r in ratio.values()),
                 machine=dict(cpus=os.cpu_count(), mujoco=mujoco.__version__))
 
 
 def format_autopilot(result: dict) -> str:
-    lines = [f"{'mode':7} {'aircraft':>8} {'autopilot':>9} {'aircraft-s/s':>13}"]
+    lines = [f"{'mode':7} {'aircraft':>8} {'autopilot':>10} {'aircraft-s/s':>13}"]
     for c in result["cases"]:
-        lines.append(f"{c['mode']:7} {c['aircraft']:8d} {'on' if c['autopilot'] else 'off':>9} "
+        lines.append(f"{c['mode']:7} {c['aircraft']:8d} {c['autopilot']:>10} "
                      f"{c['aircraft_seconds_per_second']:13,.0f}")
+    lines.append("")
     for mode, ratio in result["ratio_with_over_without"].items():
-        lines.append(f"with/without autopilot  {mode:7} {ratio:.3f}")
+        flag = "ok" if ratio >= result["goal_ratio"] else "below goal"
+        lines.append(f"plugin / bare physics   {mode:7} {ratio:.3f}  ({flag}, goal >= "
+                     f"{result['goal_ratio']})")
+    for mode, ratio in result["plugin_over_reference"].items():
+        lines.append(f"plugin / NumPy reference {mode:6} {ratio:.1f}x")
     return "\n".join(lines)
 
 
@@ -252,10 +271,37 @@ def suites(sizes=(64, 256), decisions: int = 20, repeats: int = 3, quick: bool =
     flock = [r for r in rows if r["domain"] == "flocking" and r["task"] == "follow"
              and r["mode"] == "batch"]
     best = max((r["agent_seconds_per_second"] for r in flock), default=0.0)
+    single = next(r for r in rows if r["domain"] == "flocking" and r["task"] == "follow"
+                  and r["mode"] == "single")["sim_seconds_per_second"]
+    mission = max((r["agent_seconds_per_second"] for r in rows
+                   if r["domain"] == "mission" and r["mode"] == "batch"), default=0.0)
+    # what the simulation alone gives (physics, aero and autopilot plugins, no task code): the
+    # ceiling a suite's batch can reach on this machine
+    ceiling = {}
+    for domain, task in (("flocking", "follow"), ("mission", "hut")):
+        batch = BatchedEnv(domain, task, max(sizes), seed=0)
+        batch.reset()
+        core = batch.core
+        nstep = core.periods_per_decision * batch.world.loop.substeps
+        agents = (len(core.aircraft) - 1) if domain == "flocking" else len(core.aircraft)
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for _ in range(decisions):
+                batch.sims.step(nstep=nstep)
+            times.append(time.perf_counter() - t0)
+        ceiling[f"{domain}/{task}"] = (max(sizes) * decisions * core.decision_interval * agents
+                                       / statistics.median(times))
+    goals = dict(flocking_single_realtime=SUITES_GOALS["flocking_single_realtime"],
+                 flocking_follower_seconds_per_second=SUITES_GOALS["flocking_batch"],
+                 mission_aircraft_seconds_per_second=SUITES_GOALS["mission_batch"])
     return dict(benchmark="suites", rows=rows, decisions=decisions, repeats=repeats,
                 situation_map_ms=1e3 * statistics.median(render),
-                flocking_follower_seconds_per_second=best,
-                goal_follower_seconds_per_second=1000.0, meets_goal=best >= 1000.0,
+                flocking_follower_seconds_per_second=best, flocking_single_realtime=single,
+                mission_aircraft_seconds_per_second=mission,
+                simulation_alone_agent_seconds_per_second=ceiling,
+                goal_follower_seconds_per_second=SUITES_GOALS["flocking_batch"], goals=goals,
+                meets_goal=best >= SUITES_GOALS["flocking_batch"],
                 machine=dict(cpus=os.cpu_count(), mujoco=mujoco.__version__))
 
 
@@ -267,8 +313,19 @@ def format_suites(result: dict) -> str:
                      f"{r['decisions_per_second']:12,.1f} {r['sim_seconds_per_second']:9,.0f} "
                      f"{r['agent_seconds_per_second']:10,.0f}")
     lines.append(f"situation map 84x84, 10 units: {result['situation_map_ms']:.2f} ms")
-    lines.append(f"batched flocking: {result['flocking_follower_seconds_per_second']:,.0f} "
-                 f"follower-seconds per wall second (goal >= 1000)")
+    goals, alone = result["goals"], result["simulation_alone_agent_seconds_per_second"]
+    for label, value, goal, unit, ceiling in (
+            ("single flocking env", result["flocking_single_realtime"],
+             goals["flocking_single_realtime"], "x real time", None),
+            ("batched flocking", result["flocking_follower_seconds_per_second"],
+             goals["flocking_follower_seconds_per_second"], "follower-s/s",
+             alone["flocking/follow"]),
+            ("batched mission/hut", result["mission_aircraft_seconds_per_second"],
+             goals["mission_aircraft_seconds_per_second"], "aircraft-s/s", alone["mission/hut"])):
+        flag = "ok" if value >= goal else "below goal"
+        extra = (f"; the simulation alone, no task code: {ceiling:,.0f}" if ceiling is not None
+                 else "")
+        lines.append(f"{label}: {value:,.0f} {unit} ({flag}, goal >= {goal:,.0f}{extra})")
     return "\n".join(lines)
 
 

@@ -111,7 +111,7 @@ def _identify(args: argparse.Namespace) -> int:
 
 
 def _view(args: argparse.Namespace) -> int:
-    from hut_mj.suite.watch import watch
+    from hut_mj.watch import watch
 
     result = watch(args.domain, args.task, policy=args.policy, seed=args.seed,
                    duration=args.duration, record=args.record, live=not args.no_server,
@@ -129,7 +129,7 @@ def _view(args: argparse.Namespace) -> int:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from control import compare
+    from hut_mj.evaluation import followers as compare
     from hut_mj.outputs import write_json
 
     names = [n.strip() for n in args.followers.split(",") if n.strip()]
@@ -252,7 +252,7 @@ def _experiment(args: argparse.Namespace) -> int:
         if not args.json:
             print(f"plot and JSON written to {out}/")
         return 0
-    from rl import experiments
+    from hut_mj.evaluation import experiments
 
     kwargs = dict(out_dir=out, progress=not args.json)
     if args.name == "learning-curves":
@@ -390,6 +390,27 @@ def _console(args: argparse.Namespace) -> int:
         print(f"hut: error: the mission stopped on {session.error}", file=sys.stderr)
         return 1
     return 0
+
+
+def _gains(args: argparse.Namespace) -> int:
+    from control import gains
+    from hut_mj import autopilot
+
+    names = args.airframes or list(gains.DESIGNS)
+    for name in names:
+        if name not in gains.DESIGNS:
+            raise ValueError(f"unknown airframe {name!r}; choose from {', '.join(gains.DESIGNS)}")
+    if args.write:
+        for name in names:
+            print(f"{name}: {gains.write_gains_file(name)}")
+        return 0
+    stale = [name for name in gains.stale_gains_files() if name in names]
+    for name in names:
+        record = gains.gains_record(name)
+        state = "STALE: run `hut gains --write`" if name in stale else "current"
+        print(f"{name}: {autopilot.gains_path(name)} ({state})")
+        print("  " + ", ".join(f"{k} {record[k] + 0.0:.4g}" for k in autopilot.SCALAR_KEYS[:13]))
+    return 1 if args.check and stale else 0
 
 
 def _build_plugin(args: argparse.Namespace) -> int:
@@ -641,7 +662,17 @@ def parser() -> argparse.ArgumentParser:
     sub.add_parser("plan", add_help=False, help="HTN plan of the HUT mission: tree (DOT/SVG), Gantt, cost summary, "
                                                 "IA table (hut plan --help)")
 
-    build = sub.add_parser("build-plugin", help="build the hut.aero MuJoCo plugin")
+    gains = sub.add_parser("gains", help="the autopilot gains files the hut.autopilot plugin loads "
+                                         "(designed by control.gains)")
+    gains.add_argument("airframes", nargs="*", help="default: all three")
+    what = gains.add_mutually_exclusive_group()
+    what.add_argument("--write", action="store_true",
+                      help="redesign and write models/autopilot/AIRFRAME.json (atomically)")
+    what.add_argument("--check", action="store_true",
+                      help="exit 1 when a file is missing or differs from the design")
+    gains.set_defaults(run=_gains)
+
+    build = sub.add_parser("build-plugin", help="build the hut.aero and hut.autopilot MuJoCo plugins")
     build.add_argument("--force", action="store_true", help="rebuild even if cached")
     build.set_defaults(run=_build_plugin)
     return p

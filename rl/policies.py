@@ -4,8 +4,9 @@
     follower("cacer")          a control.followers follower flying the flocking suite
     planner("d3qn")            a pathplan policy (observation -> roll index)
 
-``control.followers.resolve`` knows ``cacer`` and ``ddpg`` (and ``*.pt`` paths) through this
-module, so the comparison harness, ``hut view`` and the mission fly them like any follower.
+``rl.providers`` registers ``cacer``, ``ddpg``, ``d3qn`` (and ``*.pt`` paths) in
+``control.registry`` through this module, so the comparison harness, ``hut view`` and the
+mission fly them like any follower or planner (``hut_mj.policies``).
 """
 
 from __future__ import annotations

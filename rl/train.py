@@ -324,7 +324,7 @@ class PolicySelector:
                 path.unlink()
             return
         self.scored = book.episodes
-        from control import paths
+        from hut_mj.suite import scoring
         from rl.d3qn import VALIDATION_SEED, max_decisions
         from rl.policies import planner
 
@@ -339,8 +339,8 @@ class PolicySelector:
                    disable=not self.progress)
         for path, averaged in candidates:
             policy = _CountingPolicy(planner(path), bar)
-            summary = paths.evaluate(policy, self.episodes, VALIDATION_SEED,
-                                     nthread=self.nthread)["summary"]
+            summary = scoring.evaluate_pathplan(policy, self.episodes, VALIDATION_SEED,
+                                                nthread=self.nthread)["summary"]
             bar.update(limit - policy.decisions)  # the rest of this candidate's share
             score = dict(episode=book.episodes, success_rate=summary["success_rate"],
                          threat_exposure=summary["threat_exposure"]["mean"])

@@ -125,8 +125,8 @@ def bench_physics(data: dict) -> str:
               f"core, and\n{team:,.0f} aircraft-seconds of flight per wall second for batched team scenes.\n")
 
 
-def _autopilot_case(result: dict, mode: str, on: bool) -> dict:
-    return next(c for c in result["cases"] if c["mode"] == mode and c["autopilot"] is on)
+def _autopilot_case(result: dict, mode: str, engine: str) -> dict:
+    return next(c for c in result["cases"] if c["mode"] == mode and c["autopilot"] == engine)
 
 
 def _planner_size(result: dict, aircraft: int) -> dict:
@@ -136,7 +136,7 @@ def _planner_size(result: dict, aircraft: int) -> dict:
 def bench_others(data: dict) -> str:
     a, s = _bench(data, "autopilot"), _bench(data, "suites")
     m, p = _bench(data, "mpc"), _bench(data, "planner")
-    batch = _autopilot_case(a, "batch", True)
+    batch = _autopilot_case(a, "batch", "plugin")
     flock = max((row for row in s["rows"] if row["domain"] == "flocking" and row["task"] == "follow"),
                 key=lambda row: row["copies"])
     fast, ipopt = m["solvers"]["fatrop"], m["solvers"]["ipopt"]
@@ -144,9 +144,12 @@ def bench_others(data: dict) -> str:
     same = "same plan" if five["same_plan_as_gtpyhop"] else "a different plan"
     rows = [
         ["`hut bench autopilot`",
-         f"one aircraft under the autopilot: {_autopilot_case(a, 'single', True)['aircraft_seconds_per_second']:,.0f} "
-         f"aircraft-s/s (NumPy overhead); {batch['aircraft']} batched: {batch['aircraft_seconds_per_second']:,.0f} "
-         f"({a['ratio_with_over_without']['batch']:.2f} of bare physics)"],
+         f"one aircraft under the hut.autopilot plugin: "
+         f"{_autopilot_case(a, 'single', 'plugin')['aircraft_seconds_per_second']:,.0f} aircraft-s/s "
+         f"({a['ratio_with_over_without']['single']:.2f} of bare physics, "
+         f"{a['plugin_over_reference']['single']:.0f}x the NumPy reference); {batch['aircraft']} batched: "
+         f"{batch['aircraft_seconds_per_second']:,.0f} ({a['ratio_with_over_without']['batch']:.2f} of bare "
+         f"physics; goal >= {a['goal_ratio']:g})"],
         ["`hut bench suites`",
          f"batched flocking ({flock['copies']} copies): {thousands(flock['decisions_per_second'])} decisions/s, "
          f"{thousands(s['flocking_follower_seconds_per_second'])} follower-seconds per wall second; 84x84 "
@@ -555,6 +558,19 @@ register(Figure("pathplan", ["hut", "experiment", "pathplan", "--out", "{out}"],
 register(Figure("learning-curves", ["hut", "experiment", "learning-curves", "--out", "{out}",
                                     "--runs-dir", "{out}/runs"], "learning_curves.json", {},
                 [("learning_curves.png", "learning_curves.png")]))
+def autopilot_agreement(data: dict) -> str:
+    r = data["result"]
+    groups = [("position_m", "position (m)"), ("angles_rad", "angles (rad)"),
+              ("airspeed_m_s", "airspeed (m/s)"), ("commands", "commands")]
+    rows = [[row["airframe"], row["schedule"], *(f"{row[g]:.1e}" for g, _ in groups)] for row in r["rows"]]
+    return (f"Largest plugin - reference difference over {r['seconds']:.0f} s "
+            f"(`python scripts/autopilot_agreement.py`):\n\n"
+            + table(["airframe", "schedule", *(label for _, label in groups)], rows) + "\n")
+
+
+register(Figure("autopilot-agreement", ["{python}", "scripts/autopilot_agreement.py", "--json",
+                                        "{out}/agreement.json"], "agreement.json",
+                {"table": autopilot_agreement}))
 register(Figure("console-pace", ["{python}", "scripts/console_pace.py", "--json", "{out}/console_pace.json"],
                 "console_pace.json", {"readme": console_pace, "table": console_pace_table}))
 

@@ -98,9 +98,7 @@ def advance(env: BatchedEnv, action: np.ndarray) -> collections.OrderedDict:
     """One decision of every copy through the task core, without ending or resetting any."""
     action = env.core.validate_action(action)
     env.core.apply_action(env.world, action)
-    for _ in range(env.core.periods_per_decision):
-        env.core.before_period(env.world)
-        env.world.step_period()
+    env.world.step_periods(env.core.periods_per_decision)
     env.core.after_decision(env.world, env.randoms)
     return collections.OrderedDict((k, np.array(v)) for k, v in
                                    env.core.observation(env.world).items())

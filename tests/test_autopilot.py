@@ -1,4 +1,7 @@
-"""Autopilots track roll, speed and altitude on the MuJoCo airframes (closed loop)."""
+"""Autopilots track roll, speed and altitude on the MuJoCo airframes (closed loop).
+
+``fly`` flies the hut.autopilot plugin; tests/test_autopilot_plugin.py holds the NumPy
+reference to it, so these flight-mechanics bounds hold for both."""
 
 import math
 import warnings
@@ -9,7 +12,8 @@ import pytest
 from mujoco import batch as mjbatch
 
 import hut_mj
-from control.autopilot import Autopilot, ClosedLoop, SetpointClippedWarning
+from control.autopilot import Autopilot, ReferenceLoop
+from hut_mj.autopilot import ClosedLoop, SetpointClippedWarning
 from control.fly import Setpoint, fly, load_schedule, step_metrics
 from control.gains import DESIGNS, design_gains
 from hut_mj.trim import trim
@@ -88,25 +92,31 @@ def test_ten_minute_soak_under_random_setpoints(name):
     assert log.clipped > 0
 
 
-def test_batch_closed_loop_equals_single_closed_loops():
-    model = hut_mj.build_scene([("A", "uav_z"), ("B", "mav")])
+@pytest.mark.parametrize("engine", ["plugin", "reference"])
+def test_batch_closed_loop_equals_single_closed_loops(engine):
+    loop_class = ClosedLoop if engine == "plugin" else ReferenceLoop
+    model = hut_mj.build_scene([("A", "uav_z"), ("B", "mav")], autopilot=engine == "plugin")
     start = mujoco.MjData(model)
     for i, aircraft in enumerate(hut_mj.aircraft_in(model)):
         trim(model, aircraft, aircraft.envelope.cruise_speed).apply(
             model, start, aircraft, position=(0, 300.0 * i, 500))
     sims = mjbatch.Batch(model, nsim=3, nthread=2)
     sims.qpos[:], sims.qvel[:], sims.act[:] = start.qpos, start.qvel, start.act
-    batched = ClosedLoop(model, sims)
+    batched = loop_class(model, sims)
     rolls = np.array([[0.1, -0.2], [0.3, 0.0], [-0.3, 0.2]])
     batched.command(rolls, [[26.0, 54.0]] * 3, 510.0)
     batched.step(100)
     for i in range(3):
         data = mujoco.MjData(model)
         data.qpos[:], data.qvel[:], data.act[:] = start.qpos, start.qvel, start.act
-        single = ClosedLoop(model, data)
+        single = loop_class(model, data)
         single.command(rolls[i], [26.0, 54.0], 510.0)
         single.step(100)
-        np.testing.assert_allclose(sims.qpos[i], data.qpos, rtol=0, atol=1e-9)
+        if engine == "plugin":  # the same C arithmetic per copy: bit for bit
+            np.testing.assert_array_equal(sims.qpos[i], data.qpos)
+            np.testing.assert_array_equal(sims.plugin_state[i], data.plugin_state)
+        else:
+            np.testing.assert_allclose(sims.qpos[i], data.qpos, rtol=0, atol=1e-9)
 
 
 def test_setpoints_are_clipped_and_reported():
@@ -143,7 +153,9 @@ def test_non_finite_setpoint_is_rejected(bad):
 def test_control_rate_must_divide_the_physics_rate():
     model = hut_mj.load_airframe("uav_z")
     with pytest.raises(ValueError, match="must divide the physics rate"):
-        ClosedLoop(model, mujoco.MjData(model), rate_hz=30.0)
+        ReferenceLoop(model, mujoco.MjData(model), rate_hz=30.0)
+    with pytest.raises(ValueError, match="control rate 30 Hz must divide the physics rate"):
+        hut_mj.load_airframe("uav_z", autopilot=True, autopilot_rate_hz=30.0)
 
 
 def test_schedule_file(tmp_path):

@@ -72,9 +72,10 @@ def test_fly_with_a_schedule_and_a_bad_schedule(tmp_path, capsys):
 def test_bench_autopilot_quick():
     result = bench.autopilot(nsim=4, quick=True, progress=False)
     assert {(c["mode"], c["autopilot"]) for c in result["cases"]} == {
-        (m, a) for m in ("single", "batch") for a in (True, False)}
+        (m, a) for m in ("single", "batch") for a in ("plugin", "bare", "reference")}
     assert all(c["aircraft_seconds_per_second"] > 0 for c in result["cases"])
-    assert "with/without autopilot" in bench.format_autopilot(result)
+    text = bench.format_autopilot(result)
+    assert "plugin / bare physics" in text and "plugin / NumPy reference" in text
 
 
 @pytest.mark.parametrize("domain, task", [("flocking", "follow"), ("pathplan", "navigate"),
@@ -95,7 +96,10 @@ def test_bench_suites_quick():
                                                                   ("pathplan", "navigate"),
                                                                   ("mission", "hut")}
     assert result["situation_map_ms"] > 0
-    assert "follower-seconds" in bench.format_suites(result)
+    assert set(result["simulation_alone_agent_seconds_per_second"]) == {"flocking/follow",
+                                                                        "mission/hut"}
+    text = bench.format_suites(result)
+    assert "follower-s/s" in text and "the simulation alone" in text
 
 
 def test_hut_plan_and_bench_planner_are_wired(tmp_path, capsys):

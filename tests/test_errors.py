@@ -118,5 +118,5 @@ def test_build_is_cached_and_keyed_on_the_source(monkeypatch, tmp_path):
     first = build.build()
     mtime = first.stat().st_mtime_ns
     assert build.build() == first and first.stat().st_mtime_ns == mtime  # cached
-    assert "libhut_aero-" in first.name and first.parent == tmp_path
+    assert "libhut_plugins-" in first.name and first.parent == tmp_path
     assert reference.NUMBER_KEYS["S"] == "p" and len(reference.NUMBER_KEYS) == 42

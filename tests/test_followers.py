@@ -5,9 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from control import compare
-from control.followers import Greedy, Imitation, resolve
+from control.followers import Greedy, Imitation
 from hut_mj import suite
+from hut_mj.evaluation import followers as compare
+from hut_mj.policies import resolve
 from hut_mj.suite import flocking
 
 #: a short straight-and-turn scenario: the follower starts on the ring, abeam, same heading

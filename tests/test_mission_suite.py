@@ -454,7 +454,7 @@ def test_random_events_are_seeded_leave_the_scenario_alone_and_follow_the_distri
 def test_without_events_the_seeds_scenarios_are_those_before_events():
     """Seed 1 under the heuristic, recorded from the suite before events existed (commit
     7d0904e): the same scenario, the same hits and losses at the same decisions."""
-    from hut_mj.suite import policies
+    from hut_mj import policies
 
     env = suite.load("mission", "hut", task_kwargs={"random": 1})
     step = env.reset()

@@ -204,13 +204,15 @@ def test_bad_arguments():
 
 
 def test_bench_mpc_reports_both_solvers():
-    result = mpc.bench_mpc(episodes=1, seed=0)
+    from hut_mj import bench
+
+    result = bench.mpc(episodes=1, seed=0)
     assert set(result["solvers"]) == {"fatrop", "ipopt"}
     for row in result["solvers"].values():
         assert row["solves"] == result["decisions"] == 120
         assert 0 < row["median_ms"] <= row["p95_ms"] <= row["max_ms"]
         assert math.isfinite(row["episode_reward"])
-    text = mpc.format_bench(result)
+    text = bench.format_mpc(result)
     assert "fatrop" in text and "ipopt" in text and "median" in text
 
 

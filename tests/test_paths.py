@@ -1,4 +1,5 @@
-"""Classical path-planning baselines (``control.paths``) and their evaluation harness."""
+"""Classical path-planning baselines (``control.paths``) and their evaluation harness
+(``hut_mj.evaluation.pathplan``)."""
 
 import heapq
 import math
@@ -8,6 +9,7 @@ import pytest
 
 from control import paths
 from hut_mj import situation
+from hut_mj.evaluation import pathplan as harness
 from hut_mj.suite.batched import BatchedEnv
 
 #: a shorter task than the default (3-4 km): episodes of about 100 decisions
@@ -109,7 +111,7 @@ def test_astar_detours_around_a_sam_site(columns):
 
 
 def test_straight_line_arrives_without_threats():
-    result = paths.evaluate(paths.StraightLine(), 4, 0, CLEAR)
+    result = harness.evaluate(paths.StraightLine(), 4, 0, CLEAR)
     figures = result["per_episode"]
     assert all(figures["arrived"]) and result["summary"]["success_rate"] == 1.0
     assert figures["threat_exposure"] == [0.0] * 4 and figures["radar_time"] == [0.0] * 4
@@ -126,7 +128,7 @@ def test_circling_times_out():
         def __call__(self, observation):
             return np.zeros(len(observation["state"]), int)
 
-    result = paths.evaluate(Circle(), 2, 0, CLEAR)
+    result = harness.evaluate(Circle(), 2, 0, CLEAR)
     figures = result["per_episode"]
     assert figures["timed_out"] == [True, True] and not any(figures["arrived"])
     assert figures["decisions"] == [int(1.5 * 2000 / 25)] * 2
@@ -135,7 +137,7 @@ def test_circling_times_out():
 
 @pytest.fixture(scope="module")
 def compared():
-    return paths.compare({"straight": paths.StraightLine(), "astar": paths.AStar()}, 4, 0, SHORT)
+    return harness.compare({"straight": paths.StraightLine(), "astar": paths.AStar()}, 4, 0, SHORT)
 
 
 def test_astar_is_less_exposed_than_the_straight_line(compared):
@@ -170,12 +172,12 @@ def test_evaluate_figures_are_consistent(compared):
         assert summary["success_rate"] == pytest.approx(np.mean(figures["arrived"]))
         assert summary["threat_exposure"]["mean"] == pytest.approx(
             np.mean(figures["threat_exposure"]))
-    table = paths.format_table(compared)
+    table = harness.format_table(compared)
     assert "straight" in table and "astar" in table and "seeds 0..3" in table
 
 
 def test_evaluate_is_deterministic(compared):
-    again = paths.evaluate(paths.AStar(), 4, 0, SHORT)
+    again = harness.evaluate(paths.AStar(), 4, 0, SHORT)
     first = compared["results"]["astar"]
     assert again["per_episode"] == first["per_episode"]
     assert again["summary"] == first["summary"]
@@ -200,13 +202,13 @@ def test_bad_arguments():
     policy = paths.StraightLine()
     for episodes in (0, -1, 2.5, "4"):
         with pytest.raises(ValueError, match="episodes"):
-            paths.evaluate(policy, episodes, 0)
+            harness.evaluate(policy, episodes, 0)
     with pytest.raises(ValueError, match="seed"):
-        paths.evaluate(policy, 2, -1)
+        harness.evaluate(policy, 2, -1)
     with pytest.raises(ValueError, match="policy"):
-        paths.evaluate(object(), 2, 0)
+        harness.evaluate(object(), 2, 0)
     with pytest.raises(ValueError, match="non-empty"):
-        paths.compare({}, 2, 0)
+        harness.compare({}, 2, 0)
     with pytest.raises(ValueError, match="threat_weight"):
         paths.AStar(threat_weight=-1.0)
     with pytest.raises(ValueError, match="lookahead"):

@@ -373,7 +373,7 @@ def test_train_pathplan_logs_success_and_validation_without_changing_training(tm
 
 
 def test_policy_selector_keeps_the_checkpoint_that_arrives_most_often(tmp_path, monkeypatch):
-    from control import paths
+    from hut_mj.suite import scoring
     from rl import policies
     from rl.train import Bookkeeper, PolicySelector
 
@@ -385,7 +385,7 @@ def test_policy_selector_keeps_the_checkpoint_that_arrives_most_often(tmp_path, 
         return dict(summary=dict(success_rate=arrived, threat_exposure=dict(mean=exposure)))
 
     monkeypatch.setattr(policies, "planner", lambda path: path)
-    monkeypatch.setattr(paths, "evaluate", fake_evaluate)
+    monkeypatch.setattr(scoring, "evaluate_pathplan", fake_evaluate)
     run = runs.Run(tmp_path / "run", "d3qn", _tiny_d3qn(), tensorboard=False)
     book = Bookkeeper(run, _tiny_d3qn(), "d3qn", 0, 0, 0, 0.0, progress=False)
     selector = PolicySelector(run, 1, 1)
@@ -411,7 +411,7 @@ def test_policy_selector_keeps_the_checkpoint_that_arrives_most_often(tmp_path, 
 @pytest.mark.parametrize("progress", [True, False])
 def test_policy_selector_says_what_it_validates_and_shows_its_progress(tmp_path, monkeypatch,
                                                                         capsys, progress):
-    from control import paths
+    from hut_mj.suite import scoring
     from rl import policies
     from rl.train import Bookkeeper, PolicySelector
 
@@ -429,7 +429,7 @@ def test_policy_selector_says_what_it_validates_and_shows_its_progress(tmp_path,
         return dict(summary=dict(success_rate=0.5, threat_exposure=dict(mean=1.0)))
 
     monkeypatch.setattr(policies, "planner", lambda path: Stub())
-    monkeypatch.setattr(paths, "evaluate", fake_evaluate)
+    monkeypatch.setattr(scoring, "evaluate_pathplan", fake_evaluate)
     run = runs.Run(tmp_path / "run", "d3qn", _tiny_d3qn(), tensorboard=False)
     book = Bookkeeper(run, _tiny_d3qn(), "d3qn", 0, 0, 0, 0.0, progress=False)
     book.episodes = 1500
@@ -504,7 +504,7 @@ def test_shipped_checkpoints_are_small_and_load():
 
 @pytest.mark.parametrize("name", ["cacer", "ddpg"])
 def test_learned_followers_resolve_and_act_in_bounds(name):
-    from control.followers import resolve
+    from hut_mj.policies import resolve
 
     follower = resolve(name)
     assert isinstance(follower, LearnedFollower)
@@ -519,7 +519,7 @@ def test_learned_followers_resolve_and_act_in_bounds(name):
 
 
 def test_resolve_takes_a_checkpoint_path(tmp_path):
-    from control.followers import resolve
+    from hut_mj.policies import resolve
 
     _save_cacer(tmp_path / "mine.pt", policy_only=True)
     assert resolve(str(tmp_path / "mine.pt"))({"state": np.zeros(9)}).shape == (2,)
@@ -542,7 +542,7 @@ def test_shipped_planner_acts_on_the_suite():
 
 
 def test_followers_experiment_writes_plot_json_and_claims(tmp_path):
-    from rl import experiments
+    from hut_mj.evaluation import experiments
 
     result = experiments.followers(episodes=2, names=("cacer", "greedy"), out_dir=tmp_path,
                                    progress=False)
@@ -554,7 +554,7 @@ def test_followers_experiment_writes_plot_json_and_claims(tmp_path):
 
 def test_pathplan_experiment_writes_plot_and_json(tmp_path):
     from control import paths
-    from rl import experiments
+    from hut_mj.evaluation import experiments
     from rl.policies import planner
 
     result = experiments.pathplan(episodes=2, out_dir=tmp_path, progress=False, planners={
@@ -566,7 +566,7 @@ def test_pathplan_experiment_writes_plot_and_json(tmp_path):
 
 
 def test_learning_curves_reuse_finished_runs(tmp_path):
-    from rl import experiments
+    from hut_mj.evaluation import experiments
     from rl.train import train_flocking
 
     config = _tiny_flocking()
@@ -595,7 +595,7 @@ def test_learning_curves_reuse_finished_runs(tmp_path):
 
 
 def test_paired_gap_subtracts_seed_by_seed_and_rejects_other_schedules():
-    from rl.experiments import paired_gap
+    from hut_mj.evaluation.experiments import paired_gap
 
     cacer = dict(episodes=[100.0, 200.0, 300.0], per_seed=[[-3.0, -1.0, -0.5], [-2.0, -1.0, 0.0]])
     ddpg = dict(episodes=[100.0, 200.0], per_seed=[[-1.0, -1.5], [-1.0, -0.5]])
@@ -622,7 +622,7 @@ def test_cli_train_errors_and_smoke(tmp_path, capsys):
 
 
 def test_view_records_a_learned_follower(tmp_path):
-    from hut_mj.suite.watch import watch
+    from hut_mj.watch import watch
 
     out = watch("flocking", "heading30", policy="cacer", duration=5, live=False,
                 record=str(tmp_path / "v.html"))
@@ -635,8 +635,9 @@ def test_view_records_a_learned_follower(tmp_path):
 @pytest.mark.parametrize("algo", ["cacer", "ddpg"])
 def test_reproduced_follower_beats_greedy(tmp_path, algo):
     """Retrain with the shipped configuration (about 10 min on 2 cores) and fly heading60."""
-    from control.compare import run_episodes
-    from control.followers import Greedy, resolve
+    from control.followers import Greedy
+    from hut_mj.evaluation.followers import run_episodes
+    from hut_mj.policies import resolve
     from rl.policies import shipped_config
     from rl.train import train_flocking
 
@@ -665,13 +666,14 @@ def test_reproduced_planner_arrives_more_often_than_the_straight_line(tmp_path):
     """Retrain D3QN with the shipped configuration (about 2 hours: 111 min of training
     measured beside another job, then 10 validation scorings of 1-3 min)."""
     from control import paths
+    from hut_mj.evaluation import pathplan as harness
     from rl.policies import planner, shipped_config
     from rl.train import train_pathplan
 
     config = runs.config_from_dict(D3QNConfig, shipped_config("d3qn"))
     train_pathplan("d3qn", config, tmp_path / "run", progress=False)
-    result = paths.compare({"d3qn": planner(tmp_path / "run" / "policy.pt"),
-                            "straight": paths.StraightLine()}, episodes=20, seed=10_000)
+    result = harness.compare({"d3qn": planner(tmp_path / "run" / "policy.pt"),
+                              "straight": paths.StraightLine()}, episodes=20, seed=10_000)
     d3qn, straight = (result["results"][n]["summary"] for n in ("d3qn", "straight"))
     assert d3qn["success_rate"] > straight["success_rate"]
     assert d3qn["threat_exposure"]["mean"] < straight["threat_exposure"]["mean"]

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rl.experiments import HELD_OUT_SEED
+from hut_mj.evaluation.experiments import HELD_OUT_SEED
 
 #: flocking episodes: heading90 (the training condition and the hardest, where greedy's spread
 #: is widest), seeds 200-219: apart from the README's seeds 0-9 and docs/rl.md's 100-119,
@@ -49,8 +49,8 @@ def flocking_rewards() -> dict[str, dict[str, float]]:
     ``FLOCKING_EPISODES`` seeded ``FLOCKING_TASK`` episodes: the comparison harness's episodes
     and figures, the three followers in one batch (a batched step costs little more with more
     copies, so this takes about two thirds of the time of three batches)."""
-    from control import compare
-    from control.followers import resolve
+    from hut_mj.evaluation import followers as compare
+    from hut_mj.policies import resolve
 
     names = ["cacer", "ddpg", "greedy"]
     seeds = list(range(FLOCKING_SEED, FLOCKING_SEED + FLOCKING_EPISODES))
@@ -78,10 +78,10 @@ def test_d3qn_arrives_in_held_out_scenarios(scenarios):
     """The shipped D3QN arrives in >= 85 % of the first held-out test scenarios (seeds from
     10000, as ``hut experiment pathplan``; the validation seeds 20000 up chose the network).
     20 in the default suite (at least 17 arrivals), 40 in the slow one (at least 34)."""
-    from control import paths
+    from hut_mj.evaluation import pathplan as harness
     from rl.policies import planner
 
-    result = paths.evaluate(planner("d3qn"), scenarios, HELD_OUT_SEED)
+    result = harness.evaluate(planner("d3qn"), scenarios, HELD_OUT_SEED)
     arrived = sum(result["per_episode"]["arrived"])
     print(f"d3qn arrived in {arrived}/{scenarios} (seeds {HELD_OUT_SEED}-"
           f"{HELD_OUT_SEED + scenarios - 1})")
@@ -91,7 +91,7 @@ def test_d3qn_arrives_in_held_out_scenarios(scenarios):
 def test_mpc_meets_its_reward():
     """The MPC follower's mean averaged reward on the README's heading60 cell (seeds 0-9) is
     at least the README's -0.243, less its rounding."""
-    from control import compare
+    from hut_mj.evaluation import followers as compare
 
     result = compare.compare(["mpc"], episodes=MPC_EPISODES, seed=0, conditions=(MPC_TASK,),
                              progress=False)

@@ -1,6 +1,9 @@
-"""Build and load the ``hut.aero`` engine plugin against the installed ``mujoco`` wheel.
+"""Build and load hut's engine plugins, ``hut.aero`` and ``hut.autopilot``, against the installed
+``mujoco`` wheel.
 
-The C source ships inside the package. On first use it is compiled with the system C compiler
+The C sources ship inside the package (``hut_mj/aero/hut_aero.c``,
+``hut_mj/autopilot/hut_autopilot.c``) and build into one library. On first use it is compiled
+with the system C compiler
 against the headers and ``libmujoco`` of the ``mujoco`` wheel that is imported, into a cache
 directory keyed by the source, the MuJoCo version and the compiler flags, so a rebuild happens
 exactly when one of them changes. The library is written atomically (compile to a temporary
@@ -23,14 +26,17 @@ from pathlib import Path
 import mujoco
 
 SOURCE = Path(__file__).with_name("hut_aero.c")
+AUTOPILOT_SOURCE = Path(__file__).parent.parent / "autopilot" / "hut_autopilot.c"
+SOURCES = (SOURCE, AUTOPILOT_SOURCE)
 PLUGIN_NAME = "hut.aero"
+AUTOPILOT_PLUGIN_NAME = "hut.autopilot"
 _CFLAGS = ("-O2", "-std=c11", "-fPIC", "-shared", "-Wall", "-Werror=implicit-function-declaration")
 
 _loaded: Path | None = None
 
 
 class PluginBuildError(RuntimeError):
-    """The aero plugin could not be compiled or loaded."""
+    """The engine plugins could not be compiled or loaded."""
 
 
 def _mujoco_paths() -> tuple[Path, Path]:
@@ -51,7 +57,7 @@ def _compiler() -> str:
         if candidate and shutil.which(candidate):
             return candidate
     raise PluginBuildError(
-        "no C compiler found to build the hut.aero MuJoCo plugin: install one "
+        "no C compiler found to build the hut.aero and hut.autopilot MuJoCo plugins: install one "
         "(Debian/Ubuntu: `apt-get install gcc`; macOS: `xcode-select --install`) or set CC"
     )
 
@@ -66,14 +72,15 @@ def cache_dir() -> Path:
 
 
 def library_path() -> Path:
-    """Where the plugin built from the current source and mujoco version lives."""
+    """Where the plugins built from the current sources and mujoco version live."""
     include, lib = _mujoco_paths()
     key = hashlib.sha256()
-    key.update(SOURCE.read_bytes())
+    for source in SOURCES:
+        key.update(source.read_bytes())
     key.update(mujoco.__version__.encode())
     key.update(str(lib).encode())
     key.update(" ".join(_CFLAGS).encode())
-    return cache_dir() / f"libhut_aero-{mujoco.__version__}-{key.hexdigest()[:16]}.so"
+    return cache_dir() / f"libhut_plugins-{mujoco.__version__}-{key.hexdigest()[:16]}.so"
 
 
 def build(force: bool = False) -> Path:
@@ -91,13 +98,13 @@ def build(force: bool = False) -> Path:
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=".build-", suffix=".so", dir=target.parent)
     os.close(fd)
-    cmd = [cc, *_CFLAGS, f"-I{include}", str(SOURCE), "-o", tmp,
+    cmd = [cc, *_CFLAGS, f"-I{include}", *(str(s) for s in SOURCES), "-o", tmp,
            str(lib), f"-Wl,-rpath,{lib.parent}", "-lm"]
     try:
         result = subprocess.run(cmd, capture_output=True, text=True)
         if result.returncode != 0:
             raise PluginBuildError(
-                "building the hut.aero MuJoCo plugin failed:\n  " + " ".join(cmd) + "\n"
+                "building the hut.aero / hut.autopilot MuJoCo plugins failed:\n  " + " ".join(cmd) + "\n"
                 + result.stderr.strip()
                 + "\nCheck that a working C compiler is installed (Debian: `apt-get install gcc`)"
             )
@@ -109,7 +116,8 @@ def build(force: bool = False) -> Path:
 
 
 def load() -> Path:
-    """Build if needed and register ``hut.aero`` with MuJoCo (idempotent); return the library."""
+    """Build if needed and register ``hut.aero`` and ``hut.autopilot`` with MuJoCo (idempotent);
+    return the library."""
     global _loaded
     if _loaded is None:
         path = build()

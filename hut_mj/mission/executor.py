@@ -100,7 +100,7 @@ class MissionConfig:
         router: Path planner of the flights: ``"astar"``, ``"d3qn"`` or ``"straight"``
             (``hut_mj.mission.steer.ROUTERS``).
         follower: Flocking follower of the escorts: ``cacer``, ``ddpg``, ``mpc``, ``greedy``,
-            ``imitation`` (``control.followers``).
+            ``imitation``, a ``*.pt`` checkpoint (``hut_mj.policies.resolve``).
         plan_nodes: Node bound of the first plan's search.
         replan_nodes: Node bound of every replan's search (deterministic, unlike a time
             bound); the best plan found within it is flown.

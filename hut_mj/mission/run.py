@@ -576,7 +576,7 @@ def fly_heuristic_batch(seeds: Sequence[int], events: Sequence = (), random_even
     Returns:
         The outcomes, in seed order (``run`` is None).
     """
-    from hut_mj.suite import policies
+    from hut_mj import policies
 
     seeds = [int(s) for s in seeds]
     if not seeds:

@@ -13,8 +13,9 @@ answers all of them in one call (one batched network forward for the learned pol
     first map repeated 4 times on a key's first decision) kept per key across decisions; the
     8-entry state (goal forward / left in the body frame m, distance m, roll rad, airspeed m/s,
     Ts at the aircraft from every known unit, radars included, cos / sin of the course). The
-    router (``"astar"``: ``control.paths.AStar``; ``"d3qn"``: ``rl.policies.planner("d3qn")``;
-    ``"straight"``: ``control.paths.StraightLine``) picks a roll index for every key at once,
+    router (``"astar"``: ``control.paths.AStar``; ``"d3qn"``: the shipped planner of
+    ``rl.policies``; ``"straight"``: ``control.paths.StraightLine``; all by name from
+    ``hut_mj.policies``) picks a roll index for every key at once,
     turned into ``pathplan.ROLLS`` (-15, 0, +15 deg). Keys missing from a call are forgotten.
 
 ``Loiter``
@@ -27,7 +28,7 @@ answers all of them in one call (one batched network forward for the learned pol
 
 ``Formation``
     An escort keeps the flocking ring around a leader with a named flocking follower
-    (``control.followers``: ``cacer`` by default, ``ddpg``, ``mpc``, ``greedy``,
+    (by name from ``hut_mj.policies``: ``cacer`` by default, ``ddpg``, ``mpc``, ``greedy``,
     ``imitation``), every (leader, escort) pair in one follower call, from the 9-entry state
     of ``hut_mj.suite.flocking`` built from the two aircraft's rows (how well each follower
     keeps the ring behind a routing, loitering scout: ``docs/mission.md``).
@@ -55,7 +56,7 @@ from typing import NamedTuple
 import numpy as np
 
 import hut_mj
-from control.paths import AStar, StraightLine
+from control.paths import StraightLine
 from hut_mj import situation
 from hut_mj.suite import flocking, mission, pathplan
 from hut_mj.suite.core import to_body_frame, wrap_angle
@@ -389,14 +390,13 @@ class Router:
             if not (math.isfinite(self.max_roll) and 0 < self.max_roll <= math.radians(45)):
                 raise ValueError(f"max_roll must be None or in (0, 45 deg] (rad), got {max_roll}")
             self.max_roll = float(self.max_roll)
-        if router == "d3qn":
-            from rl.policies import planner
+        from hut_mj import policies
 
-            self.policy = planner("d3qn")
-        elif router == "astar":
-            self.policy = AStar(threat_weight=threat_weight, lookahead=lookahead)
+        if router == "astar":
+            self.policy = policies.make("astar", "pathplan", threat_weight=threat_weight,
+                                        lookahead=lookahead)
         else:
-            self.policy = StraightLine()
+            self.policy = policies.make(router, "pathplan")
         self._dash = StraightLine()
         self._legs: dict[Hashable, _Leg] = {}
 
@@ -733,10 +733,10 @@ def flocking_state(leader: np.ndarray, escort: np.ndarray,
 
 
 def follower_names() -> list[str]:
-    """The flocking followers available by name (``control.followers.FOLLOWERS``)."""
-    from control.followers import FOLLOWERS
+    """The flocking followers available by name (``hut_mj.policies.follower_names``)."""
+    from hut_mj import policies
 
-    return sorted(FOLLOWERS)
+    return policies.follower_names()
 
 
 class Formation:
@@ -750,7 +750,7 @@ class Formation:
 
     Args:
         follower: a name of ``follower_names()`` (default ``"cacer"``), or what
-            ``control.followers.resolve`` takes (a ``*.pt`` checkpoint, ``module:factory``).
+            ``hut_mj.policies.resolve`` takes (a ``*.pt`` checkpoint, ``module:factory``).
         **follower_kwargs: keyword arguments for a named follower's factory (e.g. for
             ``"mpc"``: ``dt=1.0, leader_airframe="uav_z"``).
 
@@ -760,13 +760,13 @@ class Formation:
     """
 
     def __init__(self, follower: str = "cacer", **follower_kwargs):
-        from control.followers import FOLLOWERS, resolve
+        from hut_mj.policies import resolve
 
         if not isinstance(follower, str):
             raise ValueError(f"follower must be a name, got {follower!r}; valid followers: "
                              f"{', '.join(follower_names())}")
-        if follower in FOLLOWERS:
-            self.follower = FOLLOWERS[follower](**follower_kwargs)
+        if follower in follower_names():
+            self.follower = resolve(follower, **follower_kwargs)
         elif follower_kwargs:
             raise ValueError(f"unknown follower {follower!r} (keyword arguments need a named "
                              f"one); valid followers: {', '.join(follower_names())}")

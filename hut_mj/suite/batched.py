@@ -97,9 +97,7 @@ class BatchedEnv:
         if action.shape[0] != self.num_envs:
             raise ValueError(f"need one action per copy ({self.num_envs}), got {action.shape[0]}")
         self.core.apply_action(self.world, action)
-        for _ in range(self.core.periods_per_decision):
-            self.core.before_period(self.world)
-            self.world.step_period()
+        self.world.step_periods(self.core.periods_per_decision)
         result = self.core.after_decision(self.world, self.randoms)
         self.steps += 1
         observation = self._observe()

@@ -7,7 +7,11 @@ with N copies over ``mujoco.batch.Batch``. Same code, same arithmetic, so the tw
 same observations and rewards bit for bit from the same seeds (``tests/test_suite.py``).
 
 Time scales: physics 200 Hz (``model.opt.timestep``); autopilot 50 Hz (one ``FlightPhysics``
-step = one control period); agent decisions every ``TaskCore.decision_interval`` seconds.
+step = one control period); agent decisions every ``TaskCore.decision_interval`` seconds. The
+autopilot is the ``hut.autopilot`` engine plugin, so a decision is one ``mj_step`` (or one
+``Batch.step``) of all its physics steps, with no Python in between: a task acts at decisions
+(``apply_action``), and what must change inside one waits in the autopilot as a queued setpoint
+(``World.queue``).
 """
 
 from __future__ import annotations
@@ -32,10 +36,14 @@ with warnings.catch_warnings():
     from dm_control.suite import base
 
 import hut_mj
-from control.autopilot import ClosedLoop, Measurement
+from hut_mj.autopilot import ClosedLoop
+from hut_mj.measure import Measurement
 from hut_mj.trim import trim
 
 CONTROL_RATE_HZ = 50.0
+#: pipeline stages the suites switch off (``TaskCore.build_model``)
+SKIPPED_STAGES = (mujoco.mjtDisableBit.mjDSBL_SENSOR | mujoco.mjtDisableBit.mjDSBL_CONTACT
+                  | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
 
 
 class World:
@@ -48,7 +56,10 @@ class World:
 
     def __init__(self, model: mujoco.MjModel, sim):
         self.model = model
-        self.loop = ClosedLoop(model, sim, rate_hz=CONTROL_RATE_HZ)
+        self.loop = ClosedLoop(model, sim)
+        if self.loop.rate_hz != CONTROL_RATE_HZ:
+            raise ValueError(f"the suites fly the autopilot at {CONTROL_RATE_HZ:g} Hz; the model's "
+                             f"runs at {self.loop.rate_hz:g} Hz")
         self.n = self.loop.nsim
         self.aircraft = self.loop.aircraft
         self.names = [a.name for a in self.aircraft]
@@ -79,9 +90,10 @@ class World:
 
     # ------------------------------------------------------------------ stepping
 
-    def step_period(self) -> None:
-        self.loop.step(1)
-        self.time += self.period
+    def step_periods(self, periods: int = 1) -> None:
+        """Advance ``periods`` control periods in one call into MuJoCo."""
+        self.loop.step(periods)
+        self.time += periods * self.period
         self._measurement = None
 
     # ------------------------------------------------------------------ placing
@@ -108,19 +120,23 @@ class World:
         self.time[copies] = 0.0
         mask = np.zeros((self.n, self.count), bool)
         mask[copies] = True
-        self.loop.autopilot.reset(mask.reshape(-1))
+        self.loop.reset(mask.reshape(-1))
         self._measurement = None
 
     def command(self, roll: np.ndarray, speed: np.ndarray, altitude: np.ndarray):
         """Setpoints (N, aircraft) for every controller."""
         return self.loop.command(roll, speed, altitude)
 
+    def queue(self, roll: np.ndarray, speed: np.ndarray, altitude: np.ndarray,
+              periods: np.ndarray):
+        """Setpoints (N, aircraft) that take over after ``periods`` (N, aircraft) more control
+        periods (0: none), inside the autopilot: a change in the middle of a decision."""
+        return self.loop.queue(roll, speed, altitude, periods)
+
     @property
     def setpoints(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        pilot = self.loop.autopilot
         shape = (self.n, self.count)
-        return (pilot.roll_setpoint.reshape(shape), pilot.speed_setpoint.reshape(shape),
-                pilot.altitude_setpoint.reshape(shape))
+        return tuple(value.reshape(shape) for value in self.loop.setpoints)
 
 
 def _cruise_trim(airframe: str, speed: float):
@@ -152,7 +168,13 @@ class TaskCore(abc.ABC):
     time_limit: float = 60.0
 
     def build_model(self) -> mujoco.MjModel:
-        return hut_mj.build_scene(self.aircraft)
+        """The scene under the autopilot plugin, with the stages no task reads switched off:
+        sensors (observations come from the state; the accelerometer alone costs an
+        acceleration-stage pass per step) and contacts (aircraft geoms never collide). Neither
+        changes the motion."""
+        model = hut_mj.build_scene(self.aircraft, autopilot=True)
+        model.opt.disableflags |= SKIPPED_STAGES
+        return model
 
     @property
     def periods_per_decision(self) -> int:
@@ -172,10 +194,8 @@ class TaskCore(abc.ABC):
 
     @abc.abstractmethod
     def apply_action(self, world: World, action: np.ndarray) -> None:
-        """Turn validated actions (N, ...) into setpoints (and task events)."""
-
-    def before_period(self, world: World) -> None:
-        """Called before every control period (scripted aircraft, events)."""
+        """Turn validated actions (N, ...) into setpoints (and task events); a change due
+        inside the decision goes to ``world.queue``."""
 
     @abc.abstractmethod
     def after_decision(self, world: World, randoms: Sequence) -> DecisionResult:
@@ -195,7 +215,9 @@ class TaskCore(abc.ABC):
         ``ActionClippedWarning`` naming the copy, the action element, the value and the bound;
         discrete actions out of range are errors. ``stacklevel`` points the warning at the
         caller of the environment's ``step``."""
-        spec = self.action_spec()
+        spec = getattr(self, "_validated_spec", None)
+        if spec is None:
+            spec = self._validated_spec = self.action_spec()
         array = np.asarray(action, dtype=float)
         if array.shape[1:] != spec.shape:
             raise ValueError(f"action shape {array.shape[1:]} does not match the task's "
@@ -226,7 +248,8 @@ class TaskCore(abc.ABC):
 
 
 class FlightPhysics(dm_mujoco.Physics):
-    """dm_control Physics whose ``step`` is one autopilot control period (4 physics steps).
+    """dm_control Physics whose ``step(n)`` is n autopilot control periods (4 physics steps
+    each) in one ``mj_step`` call.
 
     The task attaches a ``World`` and its core; ``timestep()`` is the control period, so the
     environment's ``control_timestep`` is the decision interval.
@@ -249,9 +272,7 @@ class FlightPhysics(dm_mujoco.Physics):
         return 1.0 / CONTROL_RATE_HZ
 
     def step(self, nstep: int = 1) -> None:
-        for _ in range(nstep):
-            self._core.before_period(self._world)
-            self._world.step_period()
+        self._world.step_periods(nstep)
 
 
 class SuiteTask(base.Task):

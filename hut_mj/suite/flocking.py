@@ -25,24 +25,23 @@ import numpy as np
 from dm_control.utils import containers
 from dm_env import specs
 
-import hut_mj
+from control.observations import flocking as contract
+# the observation contract (layout and constants) lives below the suites, in control.observations
+from control.observations.flocking import HEADING_WEIGHT, MAX_ROLL, RING
 from hut_mj.suite.core import DecisionResult, TaskCore, make_environment, to_body_frame, wrap_angle
 
 SUITE = containers.TaggedTasks()
 
-RING = (30.0, 60.0)
 LEADER_SPEED = {"mav": 36.0, "uav_z": 25.0, "uav_zd": 25.0}
 LEADER_ALTITUDE = 500.0
 FOLLOWER_SEPARATION = 20.0  # m of altitude between successive followers
-MAX_ROLL = math.radians(30)
-HEADING_WEIGHT = 0.1
 MAX_SEGMENTS = 64
 
 
 class Flocking(TaskCore):
     """Leader-follower flocking, vectorised over copies (see the module docstring)."""
 
-    decision_interval = 0.5
+    decision_interval = contract.DECISION_INTERVAL
 
     def __init__(self, heading_range_deg: float = 180.0, leader: str = "mav",
                  followers: int = 1, time_limit: float = 60.0, ring=RING,
@@ -66,10 +65,15 @@ class Flocking(TaskCore):
         self.fixed_manoeuvres = manoeuvres
         if manoeuvres is not None and not 0 < len(manoeuvres) <= MAX_SEGMENTS:
             raise ValueError(f"manoeuvres needs 1 to {MAX_SEGMENTS} (duration, roll) pairs")
+        if manoeuvres is not None and any(float(d) < self.decision_interval
+                                          for d, _ in manoeuvres[:-1]):
+            raise ValueError(
+                f"manoeuvre durations {[float(d) for d, _ in manoeuvres]} s: every segment but "
+                f"the last must last at least one decision interval ({self.decision_interval} s), "
+                "so that at most one change falls inside a decision")
         self.aircraft = (("Leader", leader),) + tuple(
-            (f"Follower{i + 1}", "uav_z") for i in range(followers))
-        band = hut_mj.find_aircraft(hut_mj.load_airframe("uav_z")).envelope
-        self.speed_band = (band.speed_min, band.speed_max)
+            (f"Follower{i + 1}", contract.FOLLOWER_AIRFRAME) for i in range(followers))
+        self.speed_band = contract.speed_band()
         self.leader_speed = LEADER_SPEED[leader]
         self._schedule_start = None  # (N, MAX_SEGMENTS) segment start times
         self._schedule_roll = None
@@ -82,7 +86,8 @@ class Flocking(TaskCore):
         return specs.BoundedArray((2 * self.followers,), float, lo, hi, name="roll_speed")
 
     def observation_spec(self):
-        return collections.OrderedDict(state=specs.Array((9 * self.followers,), float, "state"))
+        return collections.OrderedDict(state=specs.Array((contract.STATE_SIZE * self.followers,),
+                                                         float, "state"))
 
     # ------------------------------------------------------------------ episode
 
@@ -140,27 +145,59 @@ class Flocking(TaskCore):
 
     # ------------------------------------------------------------------ stepping
 
-    def _leader_roll(self, world) -> np.ndarray:
-        segment = np.sum(self._schedule_start <= world.time[:, None] + 1e-9, axis=1) - 1
+    def _leader_roll(self, world, time=None) -> np.ndarray:
+        time = world.time if time is None else time
+        segment = np.sum(self._schedule_start <= time[:, None] + 1e-9, axis=1) - 1
         return self._schedule_roll[np.arange(world.n), np.maximum(segment, 0)]
+
+    def _altitudes(self) -> np.ndarray:
+        if getattr(self, "_altitude_row", None) is None:
+            self._altitude_row = np.array([LEADER_ALTITUDE] + [self._altitude(j)
+                                                               for j in range(self.followers)])
+        return self._altitude_row
 
     def _command(self, world) -> None:
         roll = np.column_stack([self._leader_roll(world), self._follower_roll])
         speed = np.column_stack([np.full(world.n, self.leader_speed), self._follower_speed])
-        altitude = np.array([LEADER_ALTITUDE] + [self._altitude(j)
-                                                 for j in range(self.followers)])
-        world.command(roll, speed, np.broadcast_to(altitude, roll.shape))
+        world.command(roll, speed, np.broadcast_to(self._altitudes(), roll.shape))
 
     def apply_action(self, world, action):
         pairs = action.reshape(world.n, self.followers, 2)
         self._follower_roll = pairs[..., 0].copy()
         self._follower_speed = pairs[..., 1].copy()
         self._command(world)
+        self._queue_manoeuvre(world)
 
-    def before_period(self, world):
-        self._command(world)  # the leader's manoeuvre schedule runs on time
+    def _queue_manoeuvre(self, world) -> None:
+        """The leader's next manoeuvre, when it starts inside this decision, waits in the
+        autopilot for the control period it starts in (the first whose start time reaches the
+        segment's; segments last at least one decision, so one change at most)."""
+        periods = self.periods_per_decision
+        upcoming = np.where(self._schedule_start > world.time[:, None] + 1e-9,
+                            self._schedule_start, np.inf).min(axis=1)
+        due = np.ceil((upcoming - world.time - 1e-9) / world.period)
+        queued = np.isfinite(due) & (due >= 1) & (due < periods)
+        if not queued.any():
+            return  # nothing due (a change queued before has landed: it was due in its decision)
+        after = np.zeros((world.n, 1 + self.followers))
+        after[:, 0] = np.where(queued, due, 0.0)
+        roll = np.column_stack([self._leader_roll(world, world.time + np.where(queued, due, 0.0)
+                                                  * world.period), self._follower_roll])
+        speed = np.column_stack([np.full(world.n, self.leader_speed), self._follower_speed])
+        altitude = np.broadcast_to(self._altitudes(), roll.shape)
+        world.queue(roll, speed, altitude, after)
 
     def _relative(self, world):
+        """Leader-relative geometry of every follower, once per measurement (the reward and
+        the observation of a decision share it)."""
+        measurement = world.measure()
+        cached = getattr(self, "_relative_cache", None)
+        if cached is not None and cached[0] is measurement:
+            return cached[1]
+        self._relative_cache = (measurement, self._geometry(world))
+        return self._relative_cache[1]
+
+    def _geometry(self, world):
         position, heading = world.field("position"), world.field("course")
         dx = position[:, :1, 0] - position[:, 1:, 0]
         dy = position[:, :1, 1] - position[:, 1:, 1]

@@ -24,27 +24,27 @@ import numpy as np
 from dm_control.utils import containers
 from dm_env import specs
 
+from control.observations import pathplan as contract
+# the observation contract (layout and constants) lives below the suites, in control.observations
+from control.observations.pathplan import (ARRIVAL_REWARD, FRAMES, MAP_SIZE, RADAR_REWARD, ROLLS,
+                                           SAM_REWARD)
 from hut_mj import situation
 from hut_mj.suite import threats
 from hut_mj.suite.core import DecisionResult, TaskCore, make_environment, to_body_frame
 
 SUITE = containers.TaggedTasks()
 
-ROLLS = np.radians([-15.0, 0.0, 15.0])
 ALTITUDE = 300.0
 SPEED = 25.0
 ARRIVAL_RADIUS = 150.0
 EXPOSURE = 30.0  # s: Ts is the kill probability over this much exposure
-FRAMES = 4
-MAP_SIZE = 84
-RADAR_REWARD, SAM_REWARD, ARRIVAL_REWARD = -2.0, -4.0, 10.0
 
 
 class PathPlan(TaskCore):
     """Fly to the destination through the threats (see the module docstring)."""
 
     aircraft = (("UAV", "uav_z"),)
-    decision_interval = 1.0
+    decision_interval = contract.DECISION_INTERVAL
 
     def __init__(self, distance=(3000.0, 4000.0), radars=(2, 3), sams=(2, 4)):
         self.distance = distance
@@ -59,7 +59,7 @@ class PathPlan(TaskCore):
         return collections.OrderedDict(
             situation=specs.BoundedArray((MAP_SIZE, MAP_SIZE, 3 * FRAMES), np.uint8, 0, 255,
                                          "situation"),
-            state=specs.Array((8,), float, "state"))
+            state=specs.Array((contract.STATE_SIZE,), float, "state"))
 
     # ------------------------------------------------------------------ episode
 

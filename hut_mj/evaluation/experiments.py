@@ -145,7 +145,7 @@ def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs
 def followers(episodes: int = 10, seed: int = 0, names=FLOCKING_FOLLOWERS,
               out_dir="out/followers", progress: bool = True) -> dict:
     """The followers harness with the learned followers; checks the paper's claim."""
-    from control import compare
+    from hut_mj.evaluation import followers as compare
 
     result = compare.compare(list(names), episodes=episodes, seed=seed, progress=progress)
     claims = {}
@@ -170,12 +170,12 @@ def pathplan(episodes: int = 200, seed: int = HELD_OUT_SEED, out_dir="out/pathpl
     """D3QN, A* and the straight line on the same held-out scenarios (200: one scenario more
     or less moves a success rate by 0.5 %; on 50, which scenarios are drawn moves it by
     several points)."""
-    from control import paths
-    from rl.policies import planner
+    from hut_mj import policies as registry
+    from hut_mj.evaluation import pathplan as harness
 
-    policies = planners or {"d3qn": planner("d3qn"), "astar": paths.AStar(),
-                            "straight": paths.StraightLine()}
-    result = paths.compare(policies, episodes=episodes, seed=seed, progress=progress)
+    policies = planners or {name: registry.make(name, "pathplan")
+                            for name in ("d3qn", "astar", "straight")}
+    result = harness.compare(policies, episodes=episodes, seed=seed, progress=progress)
     out = Path(out_dir)
     write_json(out / "pathplan.json", result)
     plt = _pyplot()
@@ -212,7 +212,7 @@ def run(name: str, **kwargs) -> dict:
 def format_result(name: str, result: dict) -> str:
     """The experiment's figures as a plain-text table."""
     if name == "followers":
-        from control import compare
+        from hut_mj.evaluation import followers as compare
 
         lines = [compare.format_table(result)]
         failed = [k for k, v in result["claims"].items()
@@ -221,9 +221,9 @@ def format_result(name: str, result: dict) -> str:
                      f"every condition: {'yes' if not failed else 'no: ' + ', '.join(failed)}")
         return "\n".join(lines)
     if name == "pathplan":
-        from control import paths
+        from hut_mj.evaluation import pathplan as harness
 
-        return paths.format_table(result)
+        return harness.format_table(result)
     lines = [f"{'algo':6} {'final GAve':>11} {'std':>7} {'episodes to DDPG final':>23}"]
     for algo, c in result["curves"].items():
         lines.append(f"{algo:6} {c['final_mean']:11.4f} {c['final_std']:7.4f} "

@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
-from control.followers import resolve
+from hut_mj.policies import resolve
 from hut_mj.suite.batched import BatchedEnv
 
 CONDITIONS = ("heading90", "heading60", "heading30")
@@ -58,7 +58,8 @@ def _versions() -> dict[str, str]:
 
 def compare(followers, episodes: int = 10, seed: int = 0, conditions=CONDITIONS,
             progress: bool = True) -> dict:
-    """Run every follower (names or ``module:factory`` specs) on every condition.
+    """Run every follower (names, ``*.pt`` checkpoints or ``module:factory`` specs, as
+    ``hut_mj.policies.resolve`` takes them) on every condition.
 
     Returns:
         dict with ``results[follower][condition]`` holding per-episode arrays (as lists) and

@@ -7,8 +7,8 @@ import time as _time
 
 import numpy as np
 
-from hut_mj import situation, suite
-from hut_mj.suite import mission, policies
+from hut_mj import policies, situation, suite
+from hut_mj.suite import mission
 
 
 def _scene_overlays(env, domain: str):
@@ -45,7 +45,8 @@ def watch(domain: str, task: str, policy: str = "heuristic", seed: int = 0,
 
     Args:
         domain, task: the suite task.
-        policy: one of ``hut_mj.suite.policies.POLICIES``.
+        policy: a name ``hut_mj.policies.names(domain)`` lists (``random``, ``heuristic``,
+            the domain's followers or planners), or what ``hut_mj.policies.make`` takes.
         seed: the episode seed (and the random policy's).
         duration: stop after this many simulated seconds (default: the episode).
         record: write a self-contained animated HTML file here.

@@ -1,0 +1,158 @@
+"""Every policy by name, for every suite: the application-level entry point of the one
+registry, ``control.registry``.
+
+Importing this module imports every provider, so every name is there: the scripted ``random``
+and ``heuristic`` of every domain (registered here: what a user watches first); the flocking
+followers (``imitation``, ``greedy`` from ``control.followers``, ``mpc`` from ``control.mpc``,
+the shipped ``cacer`` and ``ddpg`` and any ``*.pt`` checkpoint from ``rl.providers``, a user's
+``module:factory``); the pathplan planners (``astar``, ``straight`` from ``control.paths``, the
+shipped ``d3qn`` and any ``*.pt`` from ``rl.providers``).
+
+    make(name, domain, action_spec, seed)   any policy of a domain (``hut view``)
+    resolve(spec)                           a flocking follower (``hut compare followers``,
+                                            the mission's escorts)
+    names(domain)                           what ``make`` knows by name
+
+A scripted policy is ``policy(observation) -> action`` for one copy; every other one is an
+object with ``reset()`` and ``__call__`` for one copy or N batched copies. To add a policy,
+register it in ``control.registry`` from the module that defines it and import that module
+below (docs/architecture.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from dm_env import specs
+
+# the providers: importing them registers their policies
+import control.followers  # noqa: F401  imitation, greedy
+import control.mpc  # noqa: F401  mpc
+import control.paths  # noqa: F401  astar, straight
+import rl.providers  # noqa: F401  cacer, ddpg, d3qn, *.pt (torch loads only when one is made)
+from control import registry
+from control.registry import AGENT, SCRIPTED, UnknownPolicyError
+from hut_mj.suite import flocking, mission
+
+POLICIES = ("random", "heuristic")
+DOMAINS = ("flocking", "pathplan", "mission")
+
+
+def _random(spec, seed):
+    random = np.random.RandomState(seed)
+
+    def policy(observation):
+        if isinstance(spec, specs.DiscreteArray):
+            return random.randint(spec.num_values)
+        return random.uniform(spec.minimum, spec.maximum)
+    return policy
+
+
+def _pursue_leader(observation):
+    """Each follower turns towards the leader (roll > 0 turns right, so a leader on the left
+    asks for negative roll) and speeds up with the distance beyond the ring's middle."""
+    state = observation["state"].reshape(-1, 9)
+    out = []
+    for forward, left, _, _, _, _, leader_speed, _, _ in state:
+        bearing = math.atan2(left, forward)
+        distance = math.hypot(forward, left)
+        roll = float(np.clip(-1.2 * bearing, -flocking.MAX_ROLL, flocking.MAX_ROLL))
+        gap = distance - 0.5 * sum(flocking.RING)
+        speed = leader_speed + float(np.clip(0.08 * gap * math.cos(bearing), -6.0, 4.0))
+        out += [roll, speed]
+    return np.array(out)
+
+
+def _to_destination(observation):
+    left = observation["state"][1]
+    return 0 if left > 30 else (2 if left < -30 else 1)
+
+
+def _visit_task_locations(observation):
+    """Aircraft j flies to task location j mod 4 at 500 m and fires at a living critical
+    target within 2.5 km."""
+    aircraft, units = observation["aircraft"], observation["units"]
+    locations = observation["task_locations"]
+    action = []
+    for j, (x, y, _, course, _, _, alive, missiles, _) in enumerate(aircraft):
+        tx, ty = locations[j % len(locations)]
+        error = (math.atan2(ty - y, tx - x) - course + math.pi) % (2 * math.pi) - math.pi
+        fire = -1
+        for u in np.flatnonzero((units[:, 2] == mission.TARGET) & (units[:, 3] > 0)):
+            if missiles > 0 and math.hypot(units[u, 0] - x, units[u, 1] - y) < 2500:
+                fire = int(u)
+        action += [float(np.clip(-0.8 * error, -0.6, 0.6)), mission.TEAM_SPEED, 500.0, fire]
+    return np.array(action)
+
+
+_HEURISTICS = {"flocking": _pursue_leader, "pathplan": _to_destination,
+               "mission": _visit_task_locations}
+
+
+def _heuristic(domain: str):
+    def factory(action_spec, seed):
+        return _HEURISTICS[domain]
+    return factory
+
+
+for _domain in DOMAINS:
+    registry.register("random", _random, domain=_domain, kind=SCRIPTED,
+                      summary="uniform actions inside the action spec, seeded")
+    registry.register("heuristic", _heuristic(_domain), domain=_domain, kind=SCRIPTED,
+                      summary=f"the scripted {_domain} heuristic ({_HEURISTICS[_domain].__name__})")
+
+
+def names(domain: str) -> list[str]:
+    """What ``make`` knows by name in ``domain``: the scripted ``random`` and ``heuristic``,
+    then the other registered names, sorted."""
+    return list(POLICIES) + [n for n in registry.names(domain, AGENT) if n not in POLICIES]
+
+
+def make(name: str, domain: str, action_spec=None, seed: int = 0, **kwargs):
+    """The named policy for ``domain``: a registered name, a ``*.pt`` checkpoint or a
+    ``module:factory`` (see ``control.registry.make``).
+
+    Args:
+        name: the policy.
+        domain: the suite domain.
+        action_spec: the environment's (the scripted policies need it).
+        seed: the random policy's seed.
+        **kwargs: a named policy's factory options (e.g. ``dt=1.0`` for ``mpc``).
+
+    Raises:
+        ValueError: an unknown policy (the message lists them).
+    """
+    entry = registry.lookup(name, domain) if isinstance(name, str) else None
+    if entry is not None and entry.kind == SCRIPTED:
+        return entry.factory(action_spec, seed, **kwargs)
+    try:
+        return registry.make(name, domain, kind=AGENT, **kwargs)
+    except UnknownPolicyError:
+        raise ValueError(f"unknown policy {name!r} for {domain}; choose one of "
+                         f"{', '.join(names(domain))}") from None
+
+
+def follower_names() -> list[str]:
+    """The flocking followers by name (sorted)."""
+    return list(registry.names("flocking", AGENT))
+
+
+def resolve(spec: str, **kwargs):
+    """A flocking follower from a name (``mpc``, ``greedy``, ``imitation``, the shipped
+    ``cacer`` and ``ddpg``, or one registered in ``control.registry``), a CACER/DDPG
+    checkpoint path (``*.pt``), or a ``module:attribute`` factory (called with no arguments).
+
+    Args:
+        spec: the follower.
+        **kwargs: a named follower's factory options (e.g. ``dt=1.0`` for ``mpc``).
+
+    Raises:
+        ValueError: unknown names or unimportable factories (the message lists what exists).
+        FileNotFoundError, rl.checkpoint.CheckpointError: a missing or unusable checkpoint.
+    """
+    try:
+        return registry.make(spec, "flocking", kind=AGENT, what="follower", **kwargs)
+    except UnknownPolicyError:
+        raise ValueError(f"unknown follower {spec!r}; available: {', '.join(follower_names())}, "
+                         "or a module:factory path") from None
