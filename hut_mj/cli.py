@@ -128,12 +128,56 @@ def _view(args: argparse.Namespace) -> int:
     return 0
 
 
+def _ray_options(args: argparse.Namespace):
+    """``RayOptions`` from --ray/--address/--num-cpus (None without --ray); Ray's absence is
+    said here, before any work."""
+    if not getattr(args, "ray", False):
+        for flag in ("address", "num_cpus"):
+            if getattr(args, flag, None) is not None:
+                raise ValueError(f"--{flag.replace('_', '-')} needs --ray")
+        return None
+    from hut_mj.scaleout import RayOptions, require_ray
+
+    require_ray()
+    return RayOptions(address=args.address, num_cpus=args.num_cpus)
+
+
+def _add_ray_flags(parser: argparse.ArgumentParser, units: str) -> None:
+    parser.add_argument("--ray", action="store_true",
+                        help=f"fan {units} out as Ray tasks (pip install -e '.[ray]'); same results as serial")
+    parser.add_argument("--address", metavar="auto|HOST:PORT",
+                        help="a running Ray cluster (default: start a local Ray for this command)")
+    parser.add_argument("--num-cpus", type=_positive, help="cores of the local Ray (default: all)")
+
+
+def _seed_list(text: str) -> list[int]:
+    """``0-4`` or ``0,2,5`` (or a mix) as seeds."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        try:
+            if "-" in part:
+                first, last = (int(x) for x in part.split("-", 1))
+                if last < first:
+                    raise ValueError
+                seeds.extend(range(first, last + 1))
+            else:
+                seeds.append(int(part))
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is not a list of seeds: give e.g. 0-4 or 0,1,2") from None
+    if any(seed < 0 for seed in seeds) or len(set(seeds)) != len(seeds):
+        raise argparse.ArgumentTypeError(f"seeds must be distinct whole numbers >= 0, got {text!r}")
+    return seeds
+
+
 def _compare(args: argparse.Namespace) -> int:
     from hut_mj.evaluation import followers as compare
     from hut_mj.outputs import write_json
 
     names = [n.strip() for n in args.followers.split(",") if n.strip()]
-    result = compare.compare(names, episodes=args.episodes, seed=args.seed)
+    result = compare.compare(names, episodes=args.episodes, seed=args.seed,
+                             ray=_ray_options(args))
     print(json.dumps(result, indent=2) if args.json else compare.format_table(result))
     if args.plot:
         compare.plot(result, args.plot)
@@ -165,6 +209,9 @@ def _train(args: argparse.Namespace) -> int:
         value = getattr(args, key)
         if value is not None:
             setattr(config, key, value)
+    ray = _ray_options(args)
+    if args.seeds is not None or ray is not None:
+        return _train_sweep(args, algo, config, ray)
     run_dir = args.run_dir or (f"runs/{'reproduce-' if args.reproduce else ''}{algo}"
                                f"-seed{config.seed}")
     from pathlib import Path
@@ -203,6 +250,53 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train_sweep(args: argparse.Namespace, algo: str, config, ray) -> int:
+    """``hut train ... --seeds``: one run per seed, serially or as Ray tasks, each written into
+    its run directory by this process as it finishes."""
+    import dataclasses
+    from pathlib import Path
+
+    from hut_mj.scaleout import Unit, UnitsFailed, run_units
+    from rl import train
+    from rl.runs import config_dict
+
+    if args.seeds is None:
+        raise ValueError("--ray trains a sweep: give the seeds, e.g. --seeds 0-4")
+    if args.seed is not None or args.resume:
+        raise ValueError("--seeds runs fresh runs, one per seed: leave out --seed and --resume")
+    prefix = "reproduce-" if args.reproduce else ""
+    runs = {seed: (Path(args.run_dir) if args.run_dir else Path("runs")) / f"{prefix}{algo}-seed{seed}"
+            for seed in args.seeds}
+    held = [str(d) for d in runs.values() if (d / "checkpoint.pt").exists()]
+    if held and not args.force:
+        raise ValueError(f"{', '.join(held)} hold runs already (checkpoint.pt): give --force to start "
+                         "them over, or another --run-dir")
+    units = [Unit(f"seed {seed}", train.train_unit,
+                  dict(domain=args.domain, algo=algo,
+                       config=config_dict(dataclasses.replace(config, seed=seed)),
+                       threads=args.threads if ray is None else None))
+             for seed in args.seeds]
+    failed: dict[str, str] = {}
+    try:
+        results = run_units(units, ray, progress=not args.no_progress, desc=f"train {algo}")
+    except UnitsFailed as error:
+        results, failed = error.finished, error.failed
+    summaries = {}
+    for seed in args.seeds:
+        name = f"seed {seed}"
+        if name in results:
+            summaries[seed] = train.write_unit(results[name], runs[seed])
+    if args.json:
+        print(json.dumps({str(k): v for k, v in summaries.items()}, indent=2))
+    else:
+        for seed, summary in summaries.items():
+            print(f"{algo} seed {seed}: {summary['episodes']} episodes in {summary['wall_seconds']:.0f} s, "
+                  f"final GAve {summary['final_gave']:.3f} -> {summary['run']}")
+    for name, error in failed.items():
+        print(f"hut: error: {algo} {name} failed: {error}", file=sys.stderr)
+    return 1 if failed else 0
+
+
 def _run_files(run_dir) -> str:
     """The files a run directory holds, of those a run writes (progress.csv only once a log row
     was due)."""
@@ -214,6 +308,10 @@ def _run_files(run_dir) -> str:
 
 
 def _experiment(args: argparse.Namespace) -> int:
+    ray = _ray_options(args)
+    if ray is not None and args.name not in ("learning-curves", "followers"):
+        raise ValueError(f"--ray fans out the learning-curves runs and the followers batches; "
+                         f"hut experiment {args.name} runs serially (leave out --ray)")
     out = args.out or f"out/{args.name}"
     if args.out is None:  # the default (a given --out was checked when parsed)
         from hut_mj.outputs import directory_problem
@@ -255,6 +353,8 @@ def _experiment(args: argparse.Namespace) -> int:
     from hut_mj.evaluation import experiments
 
     kwargs = dict(out_dir=out, progress=not args.json)
+    if ray is not None:
+        kwargs["ray"] = ray
     if args.name == "learning-curves":
         kwargs.update(seeds=tuple(int(s) for s in (args.seeds or "0,1,2").split(",")), runs_dir=args.runs_dir)
         if args.episodes is not None:
@@ -574,6 +674,7 @@ def parser() -> argparse.ArgumentParser:
     comp.add_argument("--json", action="store_true", help="print JSON instead of a table")
     comp.add_argument("--plot", metavar="FILE.png", type=_file(".png"), help="box plot of the episode rewards")
     comp.add_argument("--out", metavar="FILE.json", type=_file(".json"), help="also write the results as JSON")
+    _add_ray_flags(comp, "the (follower, condition) batches of episodes")
     comp.set_defaults(run=_compare)
 
     train = sub.add_parser("train", help="train CACER/DDPG (flocking) or D3QN (pathplan)")
@@ -581,6 +682,8 @@ def parser() -> argparse.ArgumentParser:
     train.add_argument("--algo", help="cacer or ddpg (flocking; default cacer), d3qn (pathplan)")
     train.add_argument("--episodes", type=_positive, help="training episodes (default: the config's)")
     train.add_argument("--seed", type=_count, help="run seed (default 0)")
+    train.add_argument("--seeds", type=_seed_list, metavar="0-4|0,1,2",
+                       help="a sweep: one run per seed, each in runs/ALGO-seedS (or RUN_DIR/ALGO-seedS)")
     train.add_argument("--num-envs", type=_positive, help="batched copies")
     train.add_argument("--run-dir", type=_directory, help="run directory (default runs/ALGO-seedS)")
     train.add_argument("--resume", metavar="CHECKPOINT", help="continue a run's checkpoint.pt")
@@ -590,6 +693,7 @@ def parser() -> argparse.ArgumentParser:
     train.add_argument("--threads", type=_positive, help="CPU threads (default: all cores)")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.add_argument("--json", action="store_true", help="print the summary as JSON")
+    _add_ray_flags(train, "the runs of --seeds")
     train.set_defaults(run=_train)
 
     exp = sub.add_parser("experiment", help="the paper's learning experiments (PNG + JSON)")
@@ -607,6 +711,7 @@ def parser() -> argparse.ArgumentParser:
     exp.add_argument("--runs-dir", default="runs", type=_directory, help="where learning-curves keeps its runs")
     exp.add_argument("--out", metavar="DIR", type=_directory, help="output directory (default out/NAME)")
     exp.add_argument("--json", action="store_true", help="print the figures as JSON")
+    _add_ray_flags(exp, "the training runs (learning-curves) or episode batches (followers)")
     exp.set_defaults(run=_experiment)
 
     mission = sub.add_parser("mission", help="plan, fly and replan one HUT mission on the physics")

@@ -124,6 +124,10 @@ class StateIndex:
         self._gustadr = np.ascontiguousarray(self.gust, dtype=np.intc)
         self._cg = np.ascontiguousarray(self.cg, dtype=float)
         self._wind = np.ascontiguousarray(self.wind, dtype=float)
+        # the constant arguments, converted once
+        self._constant = (self._qposadr.ctypes.data_as(_INTS), self._dofadr.ctypes.data_as(_INTS),
+                          _doubles(self._cg), self._gustadr.ctypes.data_as(_INTS),
+                          _doubles(self._wind))
 
     def measure(self, qpos: np.ndarray, qvel: np.ndarray,
                 plugin_state: np.ndarray | None) -> Measurement:
@@ -136,10 +140,7 @@ class StateIndex:
         out = np.empty((rows * count, _WIDTH))
         _kernel()(rows, count, _doubles(qpos), qpos.shape[1], _doubles(qvel), qvel.shape[1],
                   _doubles(state) if state is not None else None,
-                  state.shape[1] if state is not None else 0,
-                  self._qposadr.ctypes.data_as(_INTS), self._dofadr.ctypes.data_as(_INTS),
-                  _doubles(self._cg), self._gustadr.ctypes.data_as(_INTS), _doubles(self._wind),
-                  _doubles(out))
+                  state.shape[1] if state is not None else 0, *self._constant, _doubles(out))
         return Measurement(
             roll=out[:, 0], pitch=out[:, 1], heading=out[:, 2], p=out[:, 3], q=out[:, 4],
             r=out[:, 5], airspeed=out[:, 6], alpha=out[:, 7], beta=out[:, 8],

@@ -22,7 +22,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from hut_mj.suite.batched import BatchedEnv
+from hut_mj.suite.batched import BatchedEnv, threads_from_environment
 from rl import checkpoint as ckpt
 from rl import runs
 from rl.flocking import ACTION_SIZE, STATE_SIZE, ActionScale, FlockingConfig, features
@@ -183,7 +183,10 @@ def _start(agent, checkpoint, resume, random, run, config, algo, progress) -> Bo
 
 
 def _threads(threads: int | None) -> int:
-    """Apply a CPU thread count (None: leave torch's default) and return MuJoCo's (0: all)."""
+    """Apply a CPU thread count (None: ``HUT_MJ_THREADS`` when set, else torch's default) and
+    return MuJoCo's (0: all)."""
+    if threads is None:
+        threads = threads_from_environment()
     if threads is not None:
         if threads < 1:
             raise ValueError(f"threads must be >= 1, got {threads}")
@@ -477,3 +480,47 @@ def train_pathplan(algo: str, config, run_dir, resume=None, progress: bool = Tru
         out["policy_averaged"] = validator.best.get("averaged")
         out["validation_success_rate"] = validator.best["success_rate"]
     return out
+
+
+def train_unit(domain: str, algo: str, config: dict, threads: int | None = None) -> dict:
+    """One training run as a unit of a sweep (``hut train --seeds``, learning curves): trained
+    in a fresh temporary directory, returned as its summary and its files, which the driver
+    writes where the run belongs (on a Ray cluster the worker's disk is not the driver's).
+
+    Args:
+        domain: "flocking" or "pathplan".
+        algo: "cacer" / "ddpg" (flocking) or "d3qn" (pathplan).
+        config: the configuration as ``rl.runs.config_dict`` gives it (seed included).
+        threads: CPU threads (None: ``HUT_MJ_THREADS`` when set, else all cores).
+
+    Returns:
+        dict(summary=..., files={relative path: bytes}).
+    """
+    import tempfile
+    from pathlib import Path
+
+    from rl.d3qn import D3QNConfig
+    from rl.runs import config_from_dict
+
+    if domain not in ("flocking", "pathplan"):
+        raise ValueError(f"domain must be flocking or pathplan, got {domain!r}")
+    values = config_from_dict(FlockingConfig if domain == "flocking" else D3QNConfig, config)
+    trainer = train_flocking if domain == "flocking" else train_pathplan
+    with tempfile.TemporaryDirectory(prefix=f"hut-{algo}-") as directory:
+        summary = trainer(algo, values, directory, progress=False, threads=threads)
+        root = Path(directory)
+        files = {str(path.relative_to(root)): path.read_bytes()
+                 for path in sorted(root.rglob("*")) if path.is_file()}
+    return dict(summary=summary, files=files)
+
+
+def write_unit(result: dict, run_dir) -> dict:
+    """Write a ``train_unit`` result's files into ``run_dir`` (each atomically); its summary,
+    naming ``run_dir``."""
+    from pathlib import Path
+
+    from hut_mj.outputs import write_atomic
+
+    for relative, content in result["files"].items():
+        write_atomic(Path(run_dir) / relative, content)
+    return {**result["summary"], "run": str(run_dir)}

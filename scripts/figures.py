@@ -571,6 +571,27 @@ def autopilot_agreement(data: dict) -> str:
 register(Figure("autopilot-agreement", ["{python}", "scripts/autopilot_agreement.py", "--json",
                                         "{out}/agreement.json"], "agreement.json",
                 {"table": autopilot_agreement}))
+def scaleout(data: dict) -> str:
+    r = data["result"]
+    rows = []
+    for kind, label in (("training", "training sweep: `hut train flocking --algo ddpg --seeds 0-3`"),
+                        ("evaluation", "evaluation: `hut compare followers` (greedy, imitation, mpc x 3 conditions)")):
+        k = r[kind]
+        rows.append([label, f"{k['units']} x {k['episodes_per_unit']} episodes", f"{k['serial_seconds']:.1f} s",
+                     f"{k['ray_seconds']:.1f} s", f"{k['speedup']:.2f}x"])
+    gaps = max(r["training"]["final_gave_difference"].values())
+    return (f"Serial against `--ray` on this {r['cpus']}-core machine (local Ray of {r['ray_cpus']} cores, one "
+            f"core per unit; Ray's start-up, {r['ray_startup_seconds']:.1f} s, timed apart; "
+            f"`python scripts/scaleout_bench.py`):\n\n"
+            + table(["sweep", "units", "serial", "ray", "speed-up"], rows)
+            + f"\n\nThe evaluation's figures on Ray are the serial ones exactly "
+              f"({'equal' if r['evaluation']['same_results'] else 'NOT equal'}); the training runs' final GAve "
+              f"differs by at most {gaps:.2g} between the serial sweep (torch with every core) and Ray (one "
+              f"thread per unit).\n")
+
+
+register(Figure("scaleout", ["{python}", "scripts/scaleout_bench.py", "--json", "{out}/scaleout.json"],
+                "scaleout.json", {"table": scaleout}))
 register(Figure("console-pace", ["{python}", "scripts/console_pace.py", "--json", "{out}/console_pace.json"],
                 "console_pace.json", {"readme": console_pace, "table": console_pace_table}))
 

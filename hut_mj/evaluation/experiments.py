@@ -82,17 +82,36 @@ def FLOCKING_CONFIG(seed: int):
 
 
 def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs",
-                    out_dir="out/learning-curves", progress: bool = True) -> dict:
-    """Train (or reuse) CACER and DDPG on every seed; GAve mean and spread over seeds."""
-    from rl.train import train_flocking
+                    out_dir="out/learning-curves", progress: bool = True, ray=None) -> dict:
+    """Train (or reuse) CACER and DDPG on every seed; GAve mean and spread over seeds.
+
+    ``ray`` (``hut_mj.scaleout.RayOptions``) trains the missing runs as Ray tasks, one per
+    (algorithm, seed), each written into its run directory here as it returns."""
+    from rl.runs import config_dict
+    from rl.train import train_flocking, train_unit, write_unit
+
+    def configured(seed):
+        config = FLOCKING_CONFIG(seed)
+        if episodes is not None:
+            config.episodes = episodes
+        return config
 
     curves, summaries = {}, {}
+    if ray is not None:
+        from hut_mj.scaleout import Unit, run_units
+
+        missing = [(algo, seed) for algo in ("cacer", "ddpg") for seed in seeds
+                   if not _finished(Path(runs_dir) / f"{algo}-seed{seed}", configured(seed))]
+        units = [Unit(f"{algo}/{seed}", train_unit,
+                      dict(domain="flocking", algo=algo, config=config_dict(configured(seed))))
+                 for algo, seed in missing]
+        for (algo, seed), result in zip(missing, run_units(units, ray, progress,
+                                                           "learning curves").values()):
+            summaries[f"{algo}/{seed}"] = write_unit(result, Path(runs_dir) / f"{algo}-seed{seed}")
     for algo in ("cacer", "ddpg"):
         per_seed = []
         for seed in seeds:
-            config = FLOCKING_CONFIG(seed)
-            if episodes is not None:
-                config.episodes = episodes
+            config = configured(seed)
             run_dir = Path(runs_dir) / f"{algo}-seed{seed}"
             if not _finished(run_dir, config):
                 summaries[f"{algo}/{seed}"] = train_flocking(algo, config, run_dir,
@@ -143,11 +162,13 @@ def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs
 
 
 def followers(episodes: int = 10, seed: int = 0, names=FLOCKING_FOLLOWERS,
-              out_dir="out/followers", progress: bool = True) -> dict:
-    """The followers harness with the learned followers; checks the paper's claim."""
+              out_dir="out/followers", progress: bool = True, ray=None) -> dict:
+    """The followers harness with the learned followers; checks the paper's claim (``ray``:
+    the harness's batches as Ray tasks)."""
     from hut_mj.evaluation import followers as compare
 
-    result = compare.compare(list(names), episodes=episodes, seed=seed, progress=progress)
+    result = compare.compare(list(names), episodes=episodes, seed=seed, progress=progress,
+                             ray=ray)
     claims = {}
     for learned in [n for n in ("cacer", "ddpg") if n in names]:
         for condition in result["conditions"]:

@@ -56,10 +56,22 @@ def _versions() -> dict[str, str]:
     return out
 
 
+def evaluate_unit(spec: str, task: str, episodes: int, seed: int) -> dict:
+    """One unit of a sweep (``--ray``): the follower ``spec`` on ``episodes`` episodes of
+    ``task``; per-episode figures as lists, and the wall time."""
+    t0 = time.perf_counter()
+    figures = run_episodes(resolve(spec), task, episodes, seed)
+    return dict(figures={k: v.tolist() for k, v in figures.items()},
+                wall_seconds=time.perf_counter() - t0)
+
+
 def compare(followers, episodes: int = 10, seed: int = 0, conditions=CONDITIONS,
-            progress: bool = True) -> dict:
+            progress: bool = True, ray=None) -> dict:
     """Run every follower (names, ``*.pt`` checkpoints or ``module:factory`` specs, as
     ``hut_mj.policies.resolve`` takes them) on every condition.
+
+    ``ray`` (``hut_mj.scaleout.RayOptions``) runs each (follower, condition) batch of episodes
+    as a Ray task; the figures are the serial path's (a batch copy flies as it would alone).
 
     Returns:
         dict with ``results[follower][condition]`` holding per-episode arrays (as lists) and
@@ -71,13 +83,28 @@ def compare(followers, episodes: int = 10, seed: int = 0, conditions=CONDITIONS,
     results: dict = {}
     wall = {}
     jobs = [(name, c) for name in resolved for c in conditions]
-    for name, condition in tqdm(jobs, desc="compare followers", disable=not progress):
+
+    def keep(name, condition, figures):
+        results.setdefault(name, {})[condition] = {
+            key: dict(per_episode=np.asarray(value).tolist(), mean=float(np.mean(value)),
+                      std=float(np.std(value))) for key, value in figures.items()}
+
+    if ray is not None:
+        from hut_mj.scaleout import Unit, run_units
+
+        units = [Unit(f"{name}/{condition}", evaluate_unit,
+                      dict(spec=name, task=condition, episodes=episodes, seed=seed))
+                 for name, condition in jobs]
+        for (name, condition), out in zip(jobs, run_units(units, ray, progress,
+                                                          "compare followers").values()):
+            wall[f"{name}/{condition}"] = out["wall_seconds"]
+            keep(name, condition, out["figures"])
+        jobs = []
+    for name, condition in tqdm(jobs, desc="compare followers", disable=not progress or not jobs):
         t0 = time.perf_counter()
         figures = run_episodes(resolved[name], condition, episodes, seed)
         wall[f"{name}/{condition}"] = time.perf_counter() - t0
-        results.setdefault(name, {})[condition] = {
-            key: dict(per_episode=value.tolist(), mean=float(value.mean()),
-                      std=float(value.std())) for key, value in figures.items()}
+        keep(name, condition, figures)
     return dict(followers=list(resolved), conditions=list(conditions), episodes=episodes,
                 seeds=list(range(seed, seed + episodes)), results=results, wall_seconds=wall,
                 versions=_versions())

@@ -12,6 +12,7 @@ the first observation of its next episode in ``observation``, so every call step
 from __future__ import annotations
 
 import collections
+import os
 from dataclasses import dataclass
 
 import dm_env
@@ -39,6 +40,28 @@ class BatchTimeStep:
         return self.step_type == LAST
 
 
+#: a process's thread budget for MuJoCo batches and torch (set by hut_mj.scaleout in Ray workers)
+THREADS_VARIABLE = "HUT_MJ_THREADS"
+
+
+def threads_from_environment() -> int | None:
+    """The thread count ``HUT_MJ_THREADS`` asks for, or None when it is not set.
+
+    Raises:
+        ValueError: a value that is not a whole number >= 1.
+    """
+    value = os.environ.get(THREADS_VARIABLE)
+    if not value:
+        return None
+    try:
+        threads = int(value)
+    except ValueError:
+        raise ValueError(f"{THREADS_VARIABLE}={value!r} is not a whole number of threads") from None
+    if threads < 1:
+        raise ValueError(f"{THREADS_VARIABLE} must be >= 1, got {threads}")
+    return threads
+
+
 class BatchedEnv:
     """``num_envs`` copies of ``domain``/``task``.
 
@@ -48,7 +71,7 @@ class BatchedEnv:
         seeds: one int per copy (default ``seed + i``).
         seed: base seed when ``seeds`` is not given.
         task_kwargs: the task's keyword arguments (without ``random``).
-        nthread: threads of the batch (0: all cores).
+        nthread: threads of the batch (0: ``HUT_MJ_THREADS`` when set, else all cores).
     """
 
     def __init__(self, domain: str, task: str, num_envs: int, seeds=None, seed: int = 0,
@@ -57,6 +80,8 @@ class BatchedEnv:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
         self.core = suite.make_core(domain, task, **(task_kwargs or {}))
         self.model = self.core.build_model()
+        if nthread == 0:
+            nthread = threads_from_environment() or 0
         self.sims = mjbatch.Batch(self.model, nsim=num_envs, nthread=nthread)
         self.world = World(self.model, self.sims)
         self.num_envs = num_envs
