@@ -77,7 +77,8 @@ def _fly(args: argparse.Namespace) -> int:
                                  args.speed if args.speed is not None else envelope.cruise_speed,
                                  args.altitude if args.altitude is not None
                                  else args.start_altitude)]
-    log = fly.fly(args.airframe, schedule, args.duration, start_altitude=args.start_altitude)
+    log = fly.fly(args.airframe, schedule, args.duration, start_altitude=args.start_altitude,
+                  engine="reference" if args.reference else "plugin")
     print(fly.report(log, schedule, args.start_altitude))
     if args.csv:
         log.to_csv(args.csv)
@@ -191,7 +192,7 @@ def _train(args: argparse.Namespace) -> int:
     from rl import train
     from rl.runs import config_from_dict
 
-    algos = {"flocking": ("cacer", "ddpg"), "pathplan": ("d3qn",)}[args.domain]
+    algos = {"flocking": ("cacer", "ddpg", "cacer-dper"), "pathplan": ("d3qn",)}[args.domain]
     algo = args.algo or algos[0]
     if algo not in algos:
         raise ValueError(f"{args.domain} trains {' or '.join(algos)}, not {algo!r}")
@@ -628,6 +629,8 @@ def parser() -> argparse.ArgumentParser:
     fly.add_argument("--start-altitude", type=_number(0, above=True, unit="m"), default=500.0)
     fly.add_argument("--csv", metavar="FILE", type=_file(".csv"), help="write the time series")
     fly.add_argument("--plot", metavar="FILE.png", type=_file(".png"), help="write a plot")
+    fly.add_argument("--reference", action="store_true",
+                     help="fly the NumPy reference autopilot (control.autopilot) instead of the hut.autopilot plugin")
     fly.set_defaults(run=_fly)
 
     ident = sub.add_parser("identify", help="identify the reduced kinematic models")
@@ -679,7 +682,7 @@ def parser() -> argparse.ArgumentParser:
 
     train = sub.add_parser("train", help="train CACER/DDPG (flocking) or D3QN (pathplan)")
     train.add_argument("domain", choices=["flocking", "pathplan"])
-    train.add_argument("--algo", help="cacer or ddpg (flocking; default cacer), d3qn (pathplan)")
+    train.add_argument("--algo", help="cacer, cacer-dper or ddpg (flocking; default cacer), d3qn (pathplan)")
     train.add_argument("--episodes", type=_positive, help="training episodes (default: the config's)")
     train.add_argument("--seed", type=_count, help="run seed (default 0)")
     train.add_argument("--seeds", type=_seed_list, metavar="0-4|0,1,2",

@@ -4,7 +4,7 @@ stood, written atomically and loaded on the CPU whatever device wrote it.
 Layout (a dict, loadable with ``torch.load(weights_only=True)``)::
 
     format   "hut-mj-rl"          version  1
-    algo     "cacer" | "ddpg" | "d3qn"
+    algo     "cacer" | "ddpg" | "cacer-dper" | "d3qn"
     config   the algorithm's dataclass as a dict (task, seed, every hyperparameter)
     spaces   {"observation": [...], "action": [...]} sizes the networks were built for
     modules  {name: state_dict}   the networks (a ``policy`` checkpoint keeps only the acting one,
@@ -29,7 +29,7 @@ from hut_mj.outputs import write_atomic
 
 FORMAT = "hut-mj-rl"
 VERSION = 1
-ALGORITHMS = ("cacer", "ddpg", "d3qn")
+ALGORITHMS = ("cacer", "ddpg", "cacer-dper", "d3qn")
 
 
 class CheckpointError(ValueError):
@@ -95,7 +95,8 @@ def load(path: str | os.PathLike, algo: str | None = None, spaces: dict | None =
         raise CheckpointError(f"{path} has checkpoint version {payload.get('version')}; this "
                               f"hut-mj reads version {VERSION}")
     if algo is not None and payload["algo"] != algo:
-        domain = {"cacer": "flocking", "ddpg": "flocking", "d3qn": "pathplan"}.get(payload["algo"])
+        domain = {"cacer": "flocking", "ddpg": "flocking", "cacer-dper": "flocking",
+                  "d3qn": "pathplan"}.get(payload["algo"])
         command = (f"`hut train {domain} --algo {payload['algo']}`" if domain else f"--algo {payload['algo']}")
         raise CheckpointError(f"{path} is a {payload['algo']!r} checkpoint, not {algo!r}; resume it with "
                               f"{command}, or give a {algo} checkpoint")

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import abc
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import torch
@@ -77,6 +77,59 @@ class FlockingConfig:
     hidden: tuple[int, ...] = (512, 512, 256)
     checkpoint_every: int = 400
     log_every: int = 100
+
+
+@dataclass
+class DPERConfig(FlockingConfig):
+    """Hyperparameters of CACER-DPER (``rl.cacer.CACERDPER``): ``FlockingConfig``'s, and those
+    of its double prioritised experience replay. The authors do not publish these, so each is
+    our choice [design] (defaults of prioritised replay, Schaul et al. 2016). ``buffer_size``
+    only sizes the memories when their own sizes are None; ``batch_size`` is the size of each
+    of the two mini-batches (critic's and actor's).
+
+    Attributes:
+        alpha: [design] priority exponent: the critic memory samples in proportion to
+            ``(|d| + priority_eps) ** alpha``, the actor memory to ``d ** alpha``.
+        beta0: [design] importance-sampling exponent at the start of training, annealed
+            linearly to 1 at ``episodes``.
+        priority_eps: [design] added to ``|d|`` so that no transition in the critic memory
+            has priority 0.
+        critic_buffer_size: [design] transitions the critic memory keeps (all of them, the
+            oldest overwritten first); None: ``buffer_size``.
+        actor_buffer_size: [design] transitions with d > 0 the actor memory keeps; None:
+            ``buffer_size // 2``.
+    """
+
+    alpha: float = 0.6
+    beta0: float = 0.4
+    priority_eps: float = 1e-3
+    critic_buffer_size: int | None = None
+    actor_buffer_size: int | None = None
+
+
+FLOCKING_CONFIGS = {"cacer": FlockingConfig, "ddpg": FlockingConfig, "cacer-dper": DPERConfig}
+
+
+def flocking_config(algo: str, config: FlockingConfig) -> FlockingConfig:
+    """``config`` as the configuration ``algo`` trains with: cacer and ddpg take a
+    ``FlockingConfig`` as it is; cacer-dper a ``DPERConfig``, made from a plain
+    ``FlockingConfig`` with the replay's defaults."""
+    if algo not in FLOCKING_CONFIGS:
+        raise ValueError(f"flocking trains {', '.join(map(repr, FLOCKING_CONFIGS))}, not {algo!r}")
+    cls = FLOCKING_CONFIGS[algo]
+    if isinstance(config, cls) and (cls is DPERConfig or not isinstance(config, DPERConfig)):
+        return config
+    if cls is DPERConfig and isinstance(config, FlockingConfig):
+        return DPERConfig(**{f.name: getattr(config, f.name) for f in fields(FlockingConfig)})
+    raise ValueError(f"{algo} trains with a {cls.__name__}, not a {type(config).__name__}")
+
+
+def transition_fields(observation_size: int, action_size: int) -> dict:
+    """The fields of one flocking transition (s, a, r, s', done), as the replay memories
+    take them."""
+    return dict(observation=((observation_size,), np.float32),
+                action=((action_size,), np.float32), reward=((), np.float32),
+                next_observation=((observation_size,), np.float32), done=((), np.float32))
 
 
 class ActorCriticAgent(abc.ABC):

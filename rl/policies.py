@@ -1,5 +1,6 @@
 """Trained policies by name: the shipped CACER, DDPG and D3QN checkpoints
-(``rl/checkpoints/*.pt``), or any run's ``policy.pt`` / ``checkpoint.pt`` by path.
+(``rl/checkpoints/*.pt``), or any run's ``policy.pt`` / ``checkpoint.pt`` by path (a CACER-DPER
+run's too: none is shipped).
 
     follower("cacer")          a control.followers follower flying the flocking suite
     planner("d3qn")            a pathplan policy (observation -> roll index)
@@ -21,7 +22,7 @@ from rl import runs
 
 CHECKPOINTS = Path(__file__).parent / "checkpoints"
 SHIPPED = {"cacer": "cacer.pt", "ddpg": "ddpg.pt", "d3qn": "d3qn.pt"}
-FLOCKING_ALGOS = ("cacer", "ddpg")
+FLOCKING_ALGOS = ("cacer", "ddpg", "cacer-dper")
 
 
 def checkpoint_path(name_or_path: str | Path) -> Path:
@@ -43,12 +44,16 @@ def checkpoint_path(name_or_path: str | Path) -> Path:
 
 def shipped_config(algo: str) -> dict:
     """The configuration the shipped ``algo`` checkpoint was trained with."""
+    if algo not in SHIPPED:
+        raise FileNotFoundError(f"no {algo} checkpoint is shipped (only {', '.join(SHIPPED)}), "
+                                "so there is no configuration to reproduce; train without "
+                                "--reproduce")
     return ckpt.load(checkpoint_path(algo), algo=algo).config
 
 
 def load_flocking_actor(name_or_path="cacer") -> tuple[torch.nn.Module, ckpt.Checkpoint]:
-    """The actor network of a CACER or DDPG checkpoint (on the CPU, eval mode)."""
-    from rl.flocking import ACTION_SIZE, STATE_SIZE, FlockingConfig
+    """The actor network of a CACER, DDPG or CACER-DPER checkpoint (on the CPU, eval mode)."""
+    from rl.flocking import ACTION_SIZE, FLOCKING_CONFIGS, STATE_SIZE
     from rl.networks import Actor
 
     path = checkpoint_path(name_or_path)
@@ -56,14 +61,14 @@ def load_flocking_actor(name_or_path="cacer") -> tuple[torch.nn.Module, ckpt.Che
     if checkpoint.algo not in FLOCKING_ALGOS:
         raise ckpt.CheckpointError(f"{path} is a {checkpoint.algo!r} checkpoint; a flocking "
                                    f"follower needs one of {FLOCKING_ALGOS}")
-    config = runs.config_from_dict(FlockingConfig, checkpoint.config)
+    config = runs.config_from_dict(FLOCKING_CONFIGS[checkpoint.algo], checkpoint.config)
     actor = Actor(STATE_SIZE, ACTION_SIZE, config.hidden)
     ckpt.load_module(actor, checkpoint.modules.get("actor", {}), "actor", path)
     return actor.eval(), checkpoint
 
 
 def follower(name_or_path="cacer"):
-    """A deterministic flocking follower from a CACER/DDPG checkpoint."""
+    """A deterministic flocking follower from a CACER/DDPG/CACER-DPER checkpoint."""
     from rl.flocking import LearnedFollower
 
     actor, checkpoint = load_flocking_actor(name_or_path)

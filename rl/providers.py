@@ -1,6 +1,6 @@
 """The learned policies in ``control.registry``: registered on import, loaded when made.
 
-    flocking   ``cacer``, ``ddpg`` (the shipped checkpoints), any CACER/DDPG ``*.pt``
+    flocking   ``cacer``, ``ddpg`` (the shipped checkpoints), any CACER/DDPG/CACER-DPER ``*.pt``
     pathplan   ``d3qn`` (the shipped checkpoint), any D3QN ``*.pt``
 
 Importing this module imports neither torch nor the networks: ``rl.policies`` loads when one

@@ -1,4 +1,4 @@
-"""Training on the batched suites: ``hut train flocking --algo cacer|ddpg`` and
+"""Training on the batched suites: ``hut train flocking --algo cacer|ddpg|cacer-dper`` and
 ``hut train pathplan --algo d3qn``.
 
 A run is seeded (networks, exploration, replay sampling and the training episodes all follow
@@ -25,7 +25,8 @@ from tqdm import tqdm
 from hut_mj.suite.batched import BatchedEnv, threads_from_environment
 from rl import checkpoint as ckpt
 from rl import runs
-from rl.flocking import ACTION_SIZE, STATE_SIZE, ActionScale, FlockingConfig, features
+from rl.flocking import (ACTION_SIZE, FLOCKING_CONFIGS, STATE_SIZE, ActionScale, FlockingConfig,
+                         features, flocking_config, transition_fields)
 from rl.replay import ReplayBuffer
 
 GAVE_WINDOW = 100  # episodes averaged into GAve, as in the paper
@@ -40,7 +41,11 @@ def flocking_agent(algo: str, config: FlockingConfig):
         from rl.ddpg import DDPG
 
         return DDPG(config, STATE_SIZE, ACTION_SIZE)
-    raise ValueError(f"flocking trains 'cacer' or 'ddpg', not {algo!r}")
+    if algo == "cacer-dper":
+        from rl.cacer import CACERDPER
+
+        return CACERDPER(config, STATE_SIZE, ACTION_SIZE)
+    raise ValueError(f"flocking trains 'cacer', 'ddpg' or 'cacer-dper', not {algo!r}")
 
 
 def episode_seeds(seed: int, start_episode: int, count: int) -> list[int]:
@@ -198,12 +203,16 @@ def _threads(threads: int | None) -> int:
 def train_flocking(algo: str, config: FlockingConfig, run_dir, resume=None,
                    progress: bool = True, tensorboard: bool = True,
                    threads: int | None = None) -> dict:
-    """Train CACER or DDPG on the flocking suite.
+    """Train CACER, DDPG or CACER-DPER on the flocking suite.
+
+    CACER and DDPG sample the FIFO ``ReplayBuffer``; CACER-DPER owns its two prioritised
+    memories (``agent.replay`` takes the transitions, ``agent.learn`` samples and updates).
 
     Args:
-        algo: ``cacer`` or ``ddpg``.
+        algo: ``cacer``, ``ddpg`` or ``cacer-dper``.
         config: hyperparameters (ignored when resuming: the checkpoint's are used, except
-            ``episodes``, which may extend the run).
+            ``episodes``, which may extend the run); for cacer-dper a ``DPERConfig``, or a
+            ``FlockingConfig`` that takes the replay's defaults.
         run_dir: the run's directory (created).
         resume: a training checkpoint to continue from.
         threads: CPU threads for torch and the batch (default: all cores), e.g. 1 to train
@@ -213,10 +222,11 @@ def train_flocking(algo: str, config: FlockingConfig, run_dir, resume=None,
         a summary: final GAve, episodes, decisions, wall time, decisions per second.
     """
     nthread = _threads(threads)
+    config = flocking_config(algo, config)
     spaces = dict(observation=[STATE_SIZE], action=[ACTION_SIZE])
     checkpoint = None
     if resume is not None:
-        checkpoint, config = _resume(resume, algo, spaces, FlockingConfig, config)
+        checkpoint, config = _resume(resume, algo, spaces, FLOCKING_CONFIGS[algo], config)
     random = np.random.default_rng(config.seed)
     torch.manual_seed(config.seed)
     agent = flocking_agent(algo, config)
@@ -226,10 +236,11 @@ def train_flocking(algo: str, config: FlockingConfig, run_dir, resume=None,
     env = BatchedEnv("flocking", config.task, config.num_envs,
                      seeds=episode_seeds(config.seed, book.episodes, config.num_envs),
                      task_kwargs=dict(followers=1), nthread=nthread)
-    buffer = ReplayBuffer(config.buffer_size, dict(
-        observation=((STATE_SIZE,), np.float32), action=((ACTION_SIZE,), np.float32),
-        reward=((), np.float32), next_observation=((STATE_SIZE,), np.float32),
-        done=((), np.float32)))
+    owns_replay = hasattr(agent, "learn")  # CACER-DPER: its own prioritised memories
+    if owns_replay:
+        buffer = agent.replay
+    else:
+        buffer = ReplayBuffer(config.buffer_size, transition_fields(STATE_SIZE, ACTION_SIZE))
     episode_sum = np.zeros(config.num_envs)
     episode_len = np.zeros(config.num_envs)
     observation = features(env.reset().observation["state"])
@@ -261,7 +272,10 @@ def train_flocking(algo: str, config: FlockingConfig, run_dir, resume=None,
                 episode_sum[copy] = episode_len[copy] = 0
             if len(buffer) >= config.warmup:
                 for _ in range(config.updates_per_step):
-                    book.update(agent.update(buffer.sample(config.batch_size, random)))
+                    if owns_replay:
+                        book.update(agent.learn(random, book.episodes / config.episodes))
+                    else:
+                        book.update(agent.update(buffer.sample(config.batch_size, random)))
             book.after_step(save)
             if stop["signal"] is not None:  # Ctrl-C or SIGTERM: a checkpoint to resume from, then stop
                 save()
@@ -489,7 +503,7 @@ def train_unit(domain: str, algo: str, config: dict, threads: int | None = None)
 
     Args:
         domain: "flocking" or "pathplan".
-        algo: "cacer" / "ddpg" (flocking) or "d3qn" (pathplan).
+        algo: "cacer" / "ddpg" / "cacer-dper" (flocking) or "d3qn" (pathplan).
         config: the configuration as ``rl.runs.config_dict`` gives it (seed included).
         threads: CPU threads (None: ``HUT_MJ_THREADS`` when set, else all cores).
 
@@ -504,7 +518,8 @@ def train_unit(domain: str, algo: str, config: dict, threads: int | None = None)
 
     if domain not in ("flocking", "pathplan"):
         raise ValueError(f"domain must be flocking or pathplan, got {domain!r}")
-    values = config_from_dict(FlockingConfig if domain == "flocking" else D3QNConfig, config)
+    values = config_from_dict(FLOCKING_CONFIGS.get(algo, FlockingConfig) if domain == "flocking"
+                              else D3QNConfig, config)
     trainer = train_flocking if domain == "flocking" else train_pathplan
     with tempfile.TemporaryDirectory(prefix=f"hut-{algo}-") as directory:
         summary = trainer(algo, values, directory, progress=False, threads=threads)

@@ -179,19 +179,30 @@ def bench_suites_table(data: dict) -> str:
                     and row["mode"] == mode and row["copies"] == copies)
 
     columns = [1, *sizes]
-    goal = s["goal_follower_seconds_per_second"]
+    goals, alone = s["goals"], s["simulation_alone_agent_seconds_per_second"]
     rows = [["flocking/follow decisions/s", *(thousands(cell("flocking", "follow", c, "decisions_per_second"))
                                                for c in columns)],
+            ["flocking/follow x real time",
+             f"**{thousands(s['flocking_single_realtime'])}** (goal >= {goals['flocking_single_realtime']:g})",
+             *(thousands(cell("flocking", "follow", c, "sim_seconds_per_second")) for c in columns[1:])],
             ["follower-seconds per wall second",
              *(thousands(cell("flocking", "follow", c, "agent_seconds_per_second")) for c in columns[:-1]),
              f"**{thousands(cell('flocking', 'follow', columns[-1], 'agent_seconds_per_second'))}** "
-             f"(goal >= {goal:g})"],
+             f"(goal >= {goals['flocking_follower_seconds_per_second']:,.0f}; the simulation alone: "
+             f"{thousands(alone['flocking/follow'])})"],
             ["pathplan/navigate decisions/s", *(thousands(cell("pathplan", "navigate", c, "decisions_per_second"))
                                                  for c in columns)],
             ["mission/hut decisions/s (aircraft-s/s)",
              *(f"{thousands(cell('mission', 'hut', c, 'decisions_per_second'))} "
-               f"({thousands(cell('mission', 'hut', c, 'agent_seconds_per_second'))})" for c in columns)]]
-    return table(["task", "single env", *(f"batch {c}" for c in sizes)], rows) + "\n"
+               f"({thousands(cell('mission', 'hut', c, 'agent_seconds_per_second'))})" for c in columns[:-1]),
+             f"{thousands(cell('mission', 'hut', columns[-1], 'decisions_per_second'))} "
+             f"(**{thousands(cell('mission', 'hut', columns[-1], 'agent_seconds_per_second'))}**; goal >= "
+             f"{goals['mission_aircraft_seconds_per_second']:,.0f}; the simulation alone: "
+             f"{thousands(alone['mission/hut'])})"]]
+    return (table(["task", "single env", *(f"batch {c}" for c in sizes)], rows)
+            + "\n\n\"The simulation alone\" steps the same batch with no task code (physics, hut.aero and "
+              "hut.autopilot in one `Batch.step` per decision): the most a suite's batch can give on this "
+              "machine.\n")
 
 
 def bench_planner_table(data: dict) -> str:
