@@ -357,7 +357,12 @@ def _experiment(args: argparse.Namespace) -> int:
     if ray is not None:
         kwargs["ray"] = ray
     if args.name == "learning-curves":
-        kwargs.update(seeds=tuple(int(s) for s in (args.seeds or "0,1,2").split(",")), runs_dir=args.runs_dir)
+        try:
+            seeds = tuple(_seed_list(args.seeds or "0,1,2"))
+        except argparse.ArgumentTypeError as error:
+            raise ValueError(f"--seeds: {error}") from None
+        kwargs.update(seeds=seeds, runs_dir=args.runs_dir,
+                      algos=tuple(a.strip() for a in args.algos.split(",") if a.strip()))
         if args.episodes is not None:
             kwargs["episodes"] = args.episodes
     elif args.episodes is not None:
@@ -707,11 +712,13 @@ def parser() -> argparse.ArgumentParser:
                           "default 200) or training episodes (learning-curves)")
     exp.add_argument("--seed", type=_count, help="first evaluation seed")
     exp.add_argument("--seeds", default=None,
-                     help="learning-curves: training seeds (default 0,1,2); mission: missions per condition "
+                     help="learning-curves: training seeds (0-4 or 0,1,2; default 0,1,2); mission: missions per condition "
                           "(default 50)")
     exp.add_argument("--router", default="astar", help="mission: path planner (astar, d3qn, straight)")
     exp.add_argument("--follower", default="cacer", help="mission: escorts' flocking follower")
     exp.add_argument("--runs-dir", default="runs", type=_directory, help="where learning-curves keeps its runs")
+    exp.add_argument("--algos", default="cacer,ddpg",
+                     help="learning-curves: algorithms to train (cacer, ddpg, cacer-dper; default cacer,ddpg)")
     exp.add_argument("--out", metavar="DIR", type=_directory, help="output directory (default out/NAME)")
     exp.add_argument("--json", action="store_true", help="print the figures as JSON")
     _add_ray_flags(exp, "the training runs (learning-curves) or episode batches (followers)")

@@ -677,3 +677,30 @@ def test_reproduced_planner_arrives_more_often_than_the_straight_line(tmp_path):
     d3qn, straight = (result["results"][n]["summary"] for n in ("d3qn", "straight"))
     assert d3qn["success_rate"] > straight["success_rate"]
     assert d3qn["threat_exposure"]["mean"] < straight["threat_exposure"]["mean"]
+
+
+def test_learning_curves_train_cacer_dper_with_95_percent_bands(tmp_path):
+    import dataclasses
+
+    from hut_mj.evaluation import experiments
+
+    config = _tiny_flocking()
+    original = experiments.FLOCKING_CONFIG
+    experiments.FLOCKING_CONFIG = lambda seed: dataclasses.replace(config, seed=seed)
+    try:
+        result = experiments.learning_curves(seeds=(0, 1), runs_dir=tmp_path / "runs",
+                                             out_dir=tmp_path / "out", progress=False,
+                                             algos=("cacer-dper", "ddpg"))
+    finally:
+        experiments.FLOCKING_CONFIG = original
+    assert set(result["training"]) == {"cacer-dper/0", "cacer-dper/1", "ddpg/0", "ddpg/1"}
+    curve = result["curves"]["cacer-dper"]
+    values = np.array(curve["per_seed"])
+    # two seeds: t(0.975, 1) = 12.706 times the standard error
+    expected = 12.7062047 * values.std(0, ddof=1) / np.sqrt(2)
+    np.testing.assert_allclose(curve["ci95"], expected, rtol=1e-6)
+    assert set(result["paired_gaps"]) == {"cacer-dper"} and "paired_gap" not in result
+    assert "CACER-DPER - DDPG on the same training episodes" in experiments.format_result(
+        "learning-curves", result)
+    with pytest.raises(ValueError, match="distinct algorithms"):
+        experiments.learning_curves(algos=("cacer", "cacer"), runs_dir=tmp_path, out_dir=tmp_path)

@@ -81,37 +81,63 @@ def FLOCKING_CONFIG(seed: int):
     return FlockingConfig(seed=seed)
 
 
+LEARNING_ALGOS = ("cacer", "ddpg")
+#: the algorithms learning-curves can train, and their colours in the plot
+ALGO_COLOURS = {"cacer": "tab:blue", "ddpg": "tab:orange", "cacer-dper": "tab:purple"}
+
+
+def confidence_half_width(values: np.ndarray, level: float = 0.95) -> np.ndarray:
+    """Half-width of the ``level`` confidence interval of the mean over axis 0 (Student's t
+    on the seeds' sample std); 0 with a single seed."""
+    from scipy import stats
+
+    n = values.shape[0]
+    if n < 2:
+        return np.zeros(values.shape[1:])
+    return stats.t.ppf(0.5 + level / 2, n - 1) * values.std(0, ddof=1) / np.sqrt(n)
+
+
 def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs",
-                    out_dir="out/learning-curves", progress: bool = True, ray=None) -> dict:
-    """Train (or reuse) CACER and DDPG on every seed; GAve mean and spread over seeds.
+                    out_dir="out/learning-curves", progress: bool = True, ray=None,
+                    algos=LEARNING_ALGOS) -> dict:
+    """Train (or reuse) every algorithm of ``algos`` (cacer, ddpg, cacer-dper) on every seed;
+    GAve mean, spread and 95 % confidence band over seeds, the episodes each needs to reach
+    DDPG's final GAve, and each one's paired gap to DDPG (same seeds, same scenarios).
 
     ``ray`` (``hut_mj.scaleout.RayOptions``) trains the missing runs as Ray tasks, one per
     (algorithm, seed), each written into its run directory here as it returns."""
+    from rl.flocking import flocking_config
     from rl.runs import config_dict
     from rl.train import train_flocking, train_unit, write_unit
 
-    def configured(seed):
+    algos = tuple(algos)
+    unknown = [a for a in algos if a not in ALGO_COLOURS]
+    if unknown or len(set(algos)) != len(algos) or not algos:
+        raise ValueError(f"learning curves train distinct algorithms of {', '.join(ALGO_COLOURS)}; "
+                         f"got {', '.join(algos) or 'none'}")
+
+    def configured(algo, seed):
         config = FLOCKING_CONFIG(seed)
         if episodes is not None:
             config.episodes = episodes
-        return config
+        return flocking_config(algo, config)
 
     curves, summaries = {}, {}
     if ray is not None:
         from hut_mj.scaleout import Unit, run_units
 
-        missing = [(algo, seed) for algo in ("cacer", "ddpg") for seed in seeds
-                   if not _finished(Path(runs_dir) / f"{algo}-seed{seed}", configured(seed))]
+        missing = [(algo, seed) for algo in algos for seed in seeds
+                   if not _finished(Path(runs_dir) / f"{algo}-seed{seed}", configured(algo, seed))]
         units = [Unit(f"{algo}/{seed}", train_unit,
-                      dict(domain="flocking", algo=algo, config=config_dict(configured(seed))))
+                      dict(domain="flocking", algo=algo, config=config_dict(configured(algo, seed))))
                  for algo, seed in missing]
         for (algo, seed), result in zip(missing, run_units(units, ray, progress,
                                                            "learning curves").values()):
             summaries[f"{algo}/{seed}"] = write_unit(result, Path(runs_dir) / f"{algo}-seed{seed}")
-    for algo in ("cacer", "ddpg"):
+    for algo in algos:
         per_seed = []
         for seed in seeds:
-            config = configured(seed)
+            config = configured(algo, seed)
             run_dir = Path(runs_dir) / f"{algo}-seed{seed}"
             if not _finished(run_dir, config):
                 summaries[f"{algo}/{seed}"] = train_flocking(algo, config, run_dir,
@@ -120,45 +146,67 @@ def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs
         length = min(len(e) for e, _ in per_seed)
         grid = per_seed[0][0][:length]
         values = np.array([g[:length] for _, g in per_seed])
+        band = confidence_half_width(values)
         curves[algo] = dict(episodes=grid.tolist(), mean=values.mean(0).tolist(),
-                            std=values.std(0).tolist(), per_seed=values.tolist(),
+                            std=values.std(0).tolist(), ci95=band.tolist(),
+                            per_seed=values.tolist(),
                             final_mean=float(values[:, -1].mean()),
-                            final_std=float(values[:, -1].std()))
-    ddpg_final = curves["ddpg"]["final_mean"]
-    reach = {algo: episodes_to_reach(np.array(c["episodes"]), np.array(c["mean"]), ddpg_final)
-             for algo, c in curves.items()}
-    gap = paired_gap(curves["cacer"], curves["ddpg"])
-    result = dict(seeds=list(seeds), curves=curves, training=summaries,
-                  episodes_to_reach_ddpg_final=reach,
-                  cacer_reaches_ddpg_final_first=reach["cacer"] < reach["ddpg"],
-                  paired_gap=gap)
+                            final_std=float(values[:, -1].std()),
+                            final_ci95=float(band[-1]))
+    result = dict(seeds=list(seeds), algos=list(algos), curves=curves, training=summaries)
+    if "ddpg" in curves:
+        ddpg_final = curves["ddpg"]["final_mean"]
+        reach = {algo: episodes_to_reach(np.array(c["episodes"]), np.array(c["mean"]), ddpg_final)
+                 for algo, c in curves.items()}
+        gaps = {algo: paired_gap(curves[algo], curves["ddpg"]) for algo in algos if algo != "ddpg"}
+        for gap in gaps.values():
+            gap["ci95"] = confidence_half_width(np.array(gap["per_seed"])).tolist()
+        result.update(episodes_to_reach_ddpg_final=reach, paired_gaps=gaps)
+        if "cacer" in gaps:
+            result.update(cacer_reaches_ddpg_final_first=reach["cacer"] < reach["ddpg"],
+                          paired_gap=gaps["cacer"])
     out = Path(out_dir)
     write_json(out / "learning_curves.json", result)
+    _plot_learning_curves(result, out / "learning_curves.png")
+    return result
+
+
+def _plot_learning_curves(result: dict, path) -> None:
+    curves, gaps = result["curves"], result.get("paired_gaps", {})
     plt = _pyplot()
-    fig, (ax, gap_ax) = plt.subplots(2, 1, figsize=(7, 6.2), sharex=True,
-                                     gridspec_kw=dict(height_ratios=(2.2, 1)))
-    for algo, colour in (("cacer", "tab:blue"), ("ddpg", "tab:orange")):
-        c = curves[algo]
-        x, m, s = np.array(c["episodes"]), np.array(c["mean"]), np.array(c["std"])
-        ax.plot(x, m, color=colour, label=f"{algo.upper()} (mean of {len(seeds)} seeds)")
-        ax.fill_between(x, m - s, m + s, color=colour, alpha=0.2)
-    ax.axhline(ddpg_final, color="grey", lw=0.8, ls="--", label="DDPG final GAve")
+    fig, axes = plt.subplots(2 if gaps else 1, 1, figsize=(7, 6.2 if gaps else 4.4), sharex=True,
+                             gridspec_kw=dict(height_ratios=(2.2, 1)) if gaps else None,
+                             squeeze=False)
+    ax = axes[0, 0]
+    seeds = len(result["seeds"])
+    for algo, c in curves.items():
+        x, m, band = np.array(c["episodes"]), np.array(c["mean"]), np.array(c["ci95"])
+        ax.plot(x, m, color=ALGO_COLOURS[algo], label=f"{algo.upper()} (mean of {seeds} seeds)")
+        ax.fill_between(x, m - band, m + band, color=ALGO_COLOURS[algo], alpha=0.2)
+    if "ddpg" in curves:
+        ax.axhline(curves["ddpg"]["final_mean"], color="grey", lw=0.8, ls="--",
+                   label="DDPG final GAve")
     ax.set(ylabel="GAve (averaged reward, last 100 episodes)",
-           title="flocking: learning curves (shaded: +-1 std over seeds)")
+           title="flocking: learning curves (shaded: 95 % confidence band of the mean over seeds)")
     ax.grid(alpha=0.3)
     ax.legend()
-    x, m, s = (np.array(gap[k]) for k in ("episodes", "mean", "std"))
-    gap_ax.plot(x, m, color="tab:green")
-    gap_ax.fill_between(x, m - s, m + s, color="tab:green", alpha=0.2)
-    gap_ax.axhline(0.0, color="grey", lw=0.8)
-    # symlog: the early gap (about -2) and the late one (about -0.05) both readable
-    gap_ax.set_yscale("symlog", linthresh=0.1)
-    gap_ax.set(xlabel="training episodes", ylabel="CACER - DDPG (paired)")
-    gap_ax.grid(alpha=0.3)
+    if gaps:
+        gap_ax = axes[1, 0]
+        for algo, gap in gaps.items():
+            x, m, band = (np.array(gap[k]) for k in ("episodes", "mean", "ci95"))
+            gap_ax.plot(x, m, color=ALGO_COLOURS[algo], label=f"{algo.upper()} - DDPG")
+            gap_ax.fill_between(x, m - band, m + band, color=ALGO_COLOURS[algo], alpha=0.2)
+        gap_ax.axhline(0.0, color="grey", lw=0.8)
+        # symlog: the early gap (about -2) and the late one (about -0.05) both readable
+        gap_ax.set_yscale("symlog", linthresh=0.1)
+        gap_ax.set(xlabel="training episodes", ylabel="paired gap to DDPG")
+        gap_ax.grid(alpha=0.3)
+        gap_ax.legend()
+    else:
+        ax.set(xlabel="training episodes")
     fig.tight_layout()
-    save_figure(fig, out / "learning_curves.png", dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
-    return result
 
 
 def followers(episodes: int = 10, seed: int = 0, names=FLOCKING_FOLLOWERS,
@@ -245,14 +293,16 @@ def format_result(name: str, result: dict) -> str:
         from hut_mj.evaluation import pathplan as harness
 
         return harness.format_table(result)
-    lines = [f"{'algo':6} {'final GAve':>11} {'std':>7} {'episodes to DDPG final':>23}"]
+    reach = result.get("episodes_to_reach_ddpg_final", {})
+    lines = [f"{'algo':10} {'final GAve':>11} {'std':>7} {'95% CI':>8} {'episodes to DDPG final':>23}"]
     for algo, c in result["curves"].items():
-        lines.append(f"{algo:6} {c['final_mean']:11.4f} {c['final_std']:7.4f} "
-                     f"{result['episodes_to_reach_ddpg_final'][algo]:23.0f}")
-    gap = result["paired_gap"]
-    lines.append(f"CACER - DDPG on the same training episodes: {gap['mean'][-1]:+.4f} at "
-                 f"{gap['episodes'][-1]:.0f} episodes, above zero at "
-                 f"{sum(m > 0 for m in gap['mean'])} of {len(gap['mean'])} log rows")
+        lines.append(f"{algo:10} {c['final_mean']:11.4f} {c['final_std']:7.4f} "
+                     f"{c.get('final_ci95', float('nan')):8.4f} {reach.get(algo, float('nan')):23.0f}")
+    for algo, gap in result.get("paired_gaps", {}).items():
+        band = gap.get("ci95", [float("nan")])[-1]
+        lines.append(f"{algo.upper()} - DDPG on the same training episodes: {gap['mean'][-1]:+.4f} "
+                     f"(95% CI +-{band:.4f}) at {gap['episodes'][-1]:.0f} episodes, above zero at "
+                     f"{sum(m > 0 for m in gap['mean'])} of {len(gap['mean'])} log rows")
     lines.append(f"(seeds {', '.join(map(str, result['seeds']))}; GAve = averaged reward over "
                  "the last 100 episodes)")
     return "\n".join(lines)
