@@ -8,6 +8,14 @@ import numpy as np
 import torch
 
 
+def _storage(capacity: int, fields: dict[str, tuple[tuple[int, ...], type]]):
+    """(capacity, {name: zeros of (capacity, *shape)}) for a memory's fields."""
+    if capacity < 1:
+        raise ValueError(f"replay capacity must be >= 1, got {capacity}")
+    return capacity, {name: np.zeros((capacity,) + tuple(shape), dtype)
+                      for name, (shape, dtype) in fields.items()}
+
+
 class ReplayBuffer:
     """A ring of transitions stored as NumPy arrays, one per named field.
 
@@ -17,11 +25,7 @@ class ReplayBuffer:
     """
 
     def __init__(self, capacity: int, fields: dict[str, tuple[tuple[int, ...], type]]):
-        if capacity < 1:
-            raise ValueError(f"replay capacity must be >= 1, got {capacity}")
-        self.capacity = capacity
-        self.data = {name: np.zeros((capacity,) + tuple(shape), dtype)
-                     for name, (shape, dtype) in fields.items()}
+        self.capacity, self.data = _storage(capacity, fields)
         self.size = 0
         self.cursor = 0
 
@@ -136,11 +140,7 @@ class PrioritizedReplayBuffer:
     """
 
     def __init__(self, capacity: int, fields: dict[str, tuple[tuple[int, ...], type]]):
-        if capacity < 1:
-            raise ValueError(f"replay capacity must be >= 1, got {capacity}")
-        self.capacity = capacity
-        self.data = {name: np.zeros((capacity,) + tuple(shape), dtype)
-                     for name, (shape, dtype) in fields.items()}
+        self.capacity, self.data = _storage(capacity, fields)
         self.tree = SumTree(capacity)
         self.keys = np.full(capacity, -1, np.int64)  # -1: an empty slot
         self.ages = np.zeros(capacity, np.int64)  # arrival number of each slot's transition

@@ -5,7 +5,9 @@ side by side in one run, with the results checked equal.
 
 Training: ``hut train flocking --algo ddpg --seeds 0-3`` as units (``rl.train.train_unit``),
 serially (each run with every core, as ``hut train`` runs) and as Ray tasks on a local Ray of
-``--num-cpus`` cores (one core and one thread each). Evaluation: ``hut compare followers`` of
+``--num-cpus`` cores (one core and one thread each). Each run is short but does learn: 48
+episodes of 8 copies, 640 transitions of warm-up, 2 updates per batched step (about 1,100
+updates of the paper's 512-512-256 networks), so its cost is what a real run's is made of. Evaluation: ``hut compare followers`` of
 greedy, imitation and mpc over the three heading conditions (9 units). Ray's start-up is
 timed apart. The units are independent, so on a cluster the sweep's wall time is about the
 longest unit's once there is a core per unit.
@@ -28,7 +30,8 @@ from rl.runs import config_dict
 def sweep_units(episodes: int, threads: int | None) -> list[Unit]:
     return [Unit(f"seed {seed}", train.train_unit,
                  dict(domain="flocking", algo="ddpg", threads=threads,
-                      config=config_dict(FlockingConfig(seed=seed, episodes=episodes, num_envs=8))))
+                      config=config_dict(FlockingConfig(seed=seed, episodes=episodes, num_envs=8,
+                                                        warmup=640, updates_per_step=2))))
             for seed in range(4)]
 
 
@@ -36,7 +39,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", metavar="FILE")
     parser.add_argument("--num-cpus", type=int, default=os.cpu_count())
-    parser.add_argument("--episodes", type=int, default=32, help="training episodes per seed")
+    parser.add_argument("--episodes", type=int, default=48, help="training episodes per seed")
     parser.add_argument("--eval-episodes", type=int, default=10)
     args = parser.parse_args()
     ray = require_ray()

@@ -136,6 +136,7 @@ class Flocking(TaskCore):
                             distance * math.sin(bearing), self._altitude(j),
                             heading + offset, self.leader_speed)
             self._schedule_start[copy], self._schedule_roll[copy] = self._manoeuvres(random)
+            self._script_cache = None  # a new script: where each copy stands is worked out again
             self._follower_roll[copy] = 0.0
             self._follower_speed[copy] = self.leader_speed
         self._command(world)
@@ -145,9 +146,30 @@ class Flocking(TaskCore):
 
     # ------------------------------------------------------------------ stepping
 
+    def _script_now(self, world) -> tuple[np.ndarray, np.ndarray]:
+        """Every copy's leader script at ``world.time``: the segment flying and the start of the
+        next one. Kept between decisions and worked out again only for the copies whose time
+        has left [the time it was worked out at, the next start): the same numbers as counting
+        the segments every time, without counting them every decision."""
+        t = world.time + 1e-9
+        if getattr(self, "_script_cache", None) is None or len(self._script_cache[0]) != world.n:
+            self._script_cache = (np.full(world.n, np.nan), np.zeros(world.n, int),
+                                  np.full(world.n, np.nan))
+        when, segment, upcoming = self._script_cache
+        stale = ~((t >= when) & (t < upcoming))
+        if stale.any():
+            rows = np.flatnonzero(stale)
+            starts = self._schedule_start[rows]
+            segment[rows] = np.sum(starts <= t[rows, None], axis=1) - 1
+            upcoming[rows] = np.where(starts > t[rows, None], starts, np.inf).min(axis=1)
+            when[rows] = t[rows]
+        return segment, upcoming
+
     def _leader_roll(self, world, time=None) -> np.ndarray:
-        time = world.time if time is None else time
-        segment = np.sum(self._schedule_start <= time[:, None] + 1e-9, axis=1) - 1
+        if time is None:
+            segment = self._script_now(world)[0]
+        else:
+            segment = np.sum(self._schedule_start <= time[:, None] + 1e-9, axis=1) - 1
         return self._schedule_roll[np.arange(world.n), np.maximum(segment, 0)]
 
     def _altitudes(self) -> np.ndarray:
@@ -173,8 +195,7 @@ class Flocking(TaskCore):
         autopilot for the control period it starts in (the first whose start time reaches the
         segment's; segments last at least one decision, so one change at most)."""
         periods = self.periods_per_decision
-        upcoming = np.where(self._schedule_start > world.time[:, None] + 1e-9,
-                            self._schedule_start, np.inf).min(axis=1)
+        upcoming = self._script_now(world)[1]
         due = np.ceil((upcoming - world.time - 1e-9) / world.period)
         queued = np.isfinite(due) & (due >= 1) & (due < periods)
         if not queued.any():
