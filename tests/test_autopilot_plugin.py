@@ -293,3 +293,23 @@ def test_hut_gains_check_and_bad_airframe(capsys):
     assert "models/autopilot/uav_z.json (current)" in out and "roll_kp" in out
     assert cli.main(["gains", "glider"]) == 2
     assert "unknown airframe 'glider'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("copies", [1, 5])
+def test_the_c_measurement_is_its_numpy_reference_bit_for_bit(copies):
+    """hut_mj.measure: the C kernel and the NumPy form, on a mission batch in flight (the aero
+    plugin's gust state read by both)."""
+    from hut_mj.suite.batched import BatchedEnv
+
+    env = BatchedEnv("mission", "hut", copies, seed=4)
+    env.reset()
+    spec, random = env.action_spec(), np.random.RandomState(0)
+    for _ in range(6):
+        env.step(random.uniform(spec.minimum, spec.maximum, (copies, *spec.shape)))
+    loop = env.world.loop
+    rows = (loop.rows("qpos"), loop.rows("qvel"), loop.rows("plugin_state"))
+    ours, reference = loop.index.measure(*rows), loop.index.measure_reference(*rows)
+    for name in ("roll", "pitch", "heading", "p", "q", "r", "airspeed", "alpha", "beta",
+                 "altitude", "climb_rate", "position", "velocity"):
+        np.testing.assert_array_equal(getattr(ours, name), getattr(reference, name), err_msg=name)
+    assert ours.roll.shape == (copies * loop.count,)
