@@ -569,6 +569,110 @@ register(Figure("pathplan", ["hut", "experiment", "pathplan", "--out", "{out}"],
 register(Figure("learning-curves", ["hut", "experiment", "learning-curves", "--out", "{out}",
                                     "--runs-dir", "{out}/runs"], "learning_curves.json", {},
                 [("learning_curves.png", "learning_curves.png")]))
+
+
+ALGO_LABELS = {"cacer": "CACER", "cacer-dper": "CACER-DPER", "ddpg": "DDPG"}
+
+
+def _nearest(values: list[float], target: float) -> int:
+    return min(range(len(values)), key=lambda i: abs(values[i] - target))
+
+
+def learning_curves_dper(data: dict) -> str:
+    """GAve along the curves (mean over seeds +- the 95 % half-width), the episodes to DDPG's
+    final GAve, and each algorithm's paired gap to DDPG."""
+    r = data["result"]
+    curves, gaps, reach = r["curves"], r.get("paired_gaps", {}), r["episodes_to_reach_ddpg_final"]
+    episodes = curves["ddpg"]["episodes"]
+    picks = sorted({_nearest(episodes, f * episodes[-1]) for f in (0.25, 0.5, 0.75)} - {len(episodes) - 1})
+    header = ["", *(f"GAve at {thousands(episodes[i])} ep." for i in picks),
+              f"{thousands(episodes[-1])} ep. (final)", "episodes to DDPG's final",
+              "gap to DDPG, final", "gap to DDPG, second half", "seed-by-row pairs ahead"]
+    rows = []
+    for algo in r["algos"]:
+        c = curves[algo]
+        cells = [f"{c['mean'][i]:.2f} +- {c['ci95'][i]:.2f}" for i in [*picks, len(episodes) - 1]]
+        steps = reach[algo]
+        gap = gaps.get(algo)
+        if gap is None:
+            tail = ["-", "-", "-"]
+        else:
+            half = gap["second_half"]
+            tail = [signed(gap["mean"][-1], gap["ci95"][-1], 3), signed(half["mean"], half["ci95"], 3),
+                    f"{gap['ahead']} / {gap['pairs']}"]
+        rows.append([ALGO_LABELS.get(algo, algo), *cells,
+                     "never" if steps == float("inf") else thousands(steps), *tail])
+    seeds = r["seeds"]
+    half_from = next(iter(gaps.values()))["second_half"]["from_episode"] if gaps else None
+    return (table(header, rows)
+            + f"\n\nGAve: mean over seeds {seeds[0]}-{seeds[-1]} +- the half-width of its 95 % confidence "
+              "interval (Student's t over seeds). Gap: the algorithm's GAve minus DDPG's on the same seed "
+              "(the same training scenarios), mean +- 95 % half-width over seeds; the second half averages "
+              f"each seed's gap over the rows from {thousands(half_from or 0)} episodes on.\n")
+
+
+register(Figure("learning-curves-dper", ["hut", "experiment", "learning-curves", "--algos", "cacer,cacer-dper,ddpg",
+                                         "--seeds", "0-4", "--episodes", "800", "--out", "{out}",
+                                         "--runs-dir", "runs"], "learning_curves.json",
+                {"table": learning_curves_dper}, [("learning_curves.png", "learning_curves_dper.png")]))
+
+
+def _follower_label(name: str) -> str:
+    if name.endswith(".pt"):
+        return f"CACER-DPER ({Path(name).parent.name})"
+    return ALGO_LABELS.get(name, FOLLOWER_LABELS.get(name, name))
+
+
+def followers_paired(data: dict) -> str:
+    """Every follower's reward on each condition, and the paired differences with their standard
+    errors (per condition, and over all conditions' episodes together)."""
+    from hut_mj.evaluation.stats import paired_stats
+
+    r = data["result"]
+    conditions, names = r["conditions"], r["followers"]
+    rows = []
+    for name in names:
+        cells = []
+        for c in conditions:
+            cell = r["results"][name][c]
+            cells.append(f"{cell['reward']['mean']:.3f} +- {cell['reward']['std']:.2f} "
+                         f"({100 * cell['time_in_ring']['mean']:.0f} %)")
+        rows.append([_follower_label(name), *cells])
+    first = table(["follower", *(CONDITION_LABELS.get(c, c) for c in conditions)], rows)
+    rows = []
+    for pair, by_condition in r["paired"].items():
+        a, b = pair.split(" - ")
+        cells = []
+        for c in conditions:
+            d = by_condition[c]["reward"]
+            cells.append(f"{signed(d['mean'], d['se'], 3)} ({d['higher']} / {d['n']})")
+        pooled = paired_stats([x - y for c in conditions for x, y in zip(
+            r["results"][a][c]["reward"]["per_episode"], r["results"][b][c]["reward"]["per_episode"])])
+        rows.append([f"{_follower_label(a)} - {_follower_label(b)}", *cells,
+                     f"{signed(pooled['mean'], pooled['se'], 3)}"])
+    second = table(["paired difference of the reward", *(CONDITION_LABELS.get(c, c) for c in conditions),
+                    "all conditions"], rows)
+    return (f"{r['episodes']} episodes per condition, seeds {r['seeds'][0]}-{r['seeds'][-1]} (the same for "
+            "every follower). Averaged episode reward, mean +- std over episodes (time inside the ring):\n\n"
+            + first + "\n\nPaired differences on the same episodes, mean +- standard error (episodes on which "
+              "the first is ahead):\n\n" + second + "\n")
+
+
+def dper_sweep(data: dict) -> str:
+    r = data["result"]
+    rows = []
+    for name, v in r["variants"].items():
+        changes = ", ".join(f"{k} {x}" for k, x in v["changes"].items()) or "alpha 0.6, beta0 0.4 (defaults)"
+        rows.append([name, changes, f"{v['final_gave']:.2f}", f"{v['gap_to_default_mean']:+.3f}",
+                     f"{v['gap_to_default_second_half']:+.3f}", f"{v['rows_ahead']} / {v['rows']}",
+                     f"{v['positive_fraction_mean']:.3f}", f"{v['is_weight_final']:.3f}"])
+    return (f"Seed {r['seed']}, {r['episodes']} episodes each (`python scripts/dper_sweep.py`):\n\n"
+            + table(["variant", "replay knobs", "final GAve", "gap to default, all rows", "second half",
+                     "rows ahead", "share of d > 0", "final IS weight"], rows) + "\n")
+
+
+register(Figure("dper-sweep", ["{python}", "scripts/dper_sweep.py", "--out", "{out}", "--runs-dir", "{out}/runs"],
+                "dper_sweep.json", {"table": dper_sweep}, [("dper_sweep.png", "dper_sweep.png")]))
 def autopilot_agreement(data: dict) -> str:
     r = data["result"]
     groups = [("position_m", "position (m)"), ("angles_rad", "angles (rad)"),

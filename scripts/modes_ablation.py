@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hut_mj.evaluation.stats import paired_stats
 from hut_mj.mission.executor import MissionConfig
-from hut_mj.mission.experiment import paired_stats
 from hut_mj.mission.modes import crew, design
 from hut_mj.mission.run import fly_batch
 from hut_mj.outputs import write_json

@@ -86,7 +86,14 @@ def test_compare_harness(tmp_path):
     # greedy looks ahead, imitation only copies: on the same seeds greedy does better
     assert (result["results"]["greedy"]["heading30"]["reward"]["mean"]
             > result["results"]["imitation"]["heading30"]["reward"]["mean"])
-    assert "greedy" in compare.format_table(result)
+    pair = result["paired"]["greedy - imitation"]["heading30"]["reward"]
+    d = (np.array(result["results"]["greedy"]["heading30"]["reward"]["per_episode"])
+         - np.array(result["results"]["imitation"]["heading30"]["reward"]["per_episode"]))
+    assert pair["mean"] == pytest.approx(d.mean()) and pair["n"] == 2
+    assert pair["se"] == pytest.approx(abs(d[0] - d[1]) / 2)  # std(ddof=1) / sqrt(2) of two values
+    assert pair["higher"] == int(np.sum(d > 0)) and list(result["paired"]) == ["greedy - imitation"]
+    table = compare.format_table(result)
+    assert "greedy" in table and "greedy - imitation" in table
     compare.plot(result, tmp_path / "box.png")
     assert (tmp_path / "box.png").stat().st_size > 10_000
 
@@ -101,3 +108,21 @@ def test_harness_episode_matches_the_single_environment():
         rewards.append(step.reward)
     assert figures["reward"][0] == pytest.approx(np.mean(rewards), abs=1e-12)
     assert flocking.RING == (30.0, 60.0)
+
+
+def test_paired_differences_by_hand():
+    """Three followers, one condition: the pairs in listed order, each a - b on the same
+    episodes, with the standard error of the mean difference."""
+    def cell(values):
+        return {m: dict(per_episode=list(values)) for m in compare.METRICS}
+
+    results = {"a": {"c": cell([1.0, 2.0, 3.0, 4.0])}, "b": {"c": cell([0.0, 2.0, 1.0, 5.0])},
+               "z": {"c": cell([1.0, 2.0, 3.0, 4.0])}}
+    paired = compare.paired_differences(results, ["a", "b", "z"], ["c"])
+    assert list(paired) == ["a - b", "a - z", "b - z"]
+    r = paired["a - b"]["c"]["reward"]  # differences 1, 0, 2, -1
+    assert r["mean"] == pytest.approx(0.5) and r["n"] == 4
+    assert r["se"] == pytest.approx(np.std([1, 0, 2, -1], ddof=1) / 2)
+    assert (r["higher"], r["lower"]) == (2, 1)
+    same = paired["a - z"]["c"]["distance_error"]
+    assert same["mean"] == 0.0 and same["se"] == 0.0 and same["higher"] == same["lower"] == 0

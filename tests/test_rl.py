@@ -700,7 +700,13 @@ def test_learning_curves_train_cacer_dper_with_95_percent_bands(tmp_path):
     expected = 12.7062047 * values.std(0, ddof=1) / np.sqrt(2)
     np.testing.assert_allclose(curve["ci95"], expected, rtol=1e-6)
     assert set(result["paired_gaps"]) == {"cacer-dper"} and "paired_gap" not in result
-    assert "CACER-DPER - DDPG on the same training episodes" in experiments.format_result(
-        "learning-curves", result)
+    gap = result["paired_gaps"]["cacer-dper"]
+    diff = np.array(gap["per_seed"])
+    late = np.array(gap["episodes"]) >= gap["episodes"][-1] / 2
+    np.testing.assert_allclose(gap["second_half"]["per_seed"], diff[:, late].mean(1))
+    assert gap["second_half"]["from_episode"] == np.array(gap["episodes"])[late][0]
+    assert gap["ahead"] == int(np.sum(diff > 0)) and gap["pairs"] == diff.size
+    text = experiments.format_result("learning-curves", result)
+    assert "CACER-DPER - DDPG on the same training episodes" in text and "seed-by-row pairs" in text
     with pytest.raises(ValueError, match="distinct algorithms"):
         experiments.learning_curves(algos=("cacer", "cacer"), runs_dir=tmp_path, out_dir=tmp_path)

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hut_mj.evaluation.stats import confidence_half_width
 from hut_mj.outputs import save_figure, write_json
 
 EXPERIMENTS = ("learning-curves", "followers", "pathplan")
@@ -44,7 +45,7 @@ def read_curve(run_dir) -> tuple[np.ndarray, np.ndarray]:
             np.array([float(r["gave"]) for r in rows]))
 
 
-def _finished(run_dir: Path, config) -> bool:
+def finished_run(run_dir: Path, config) -> bool:
     """Whether ``run_dir`` holds a finished run of exactly ``config``."""
     from rl.runs import config_dict
 
@@ -86,17 +87,6 @@ LEARNING_ALGOS = ("cacer", "ddpg")
 ALGO_COLOURS = {"cacer": "tab:blue", "ddpg": "tab:orange", "cacer-dper": "tab:purple"}
 
 
-def confidence_half_width(values: np.ndarray, level: float = 0.95) -> np.ndarray:
-    """Half-width of the ``level`` confidence interval of the mean over axis 0 (Student's t
-    on the seeds' sample std); 0 with a single seed."""
-    from scipy import stats
-
-    n = values.shape[0]
-    if n < 2:
-        return np.zeros(values.shape[1:])
-    return stats.t.ppf(0.5 + level / 2, n - 1) * values.std(0, ddof=1) / np.sqrt(n)
-
-
 def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs",
                     out_dir="out/learning-curves", progress: bool = True, ray=None,
                     algos=LEARNING_ALGOS) -> dict:
@@ -127,7 +117,7 @@ def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs
         from hut_mj.scaleout import Unit, run_units
 
         missing = [(algo, seed) for algo in algos for seed in seeds
-                   if not _finished(Path(runs_dir) / f"{algo}-seed{seed}", configured(algo, seed))]
+                   if not finished_run(Path(runs_dir) / f"{algo}-seed{seed}", configured(algo, seed))]
         units = [Unit(f"{algo}/{seed}", train_unit,
                       dict(domain="flocking", algo=algo, config=config_dict(configured(algo, seed))))
                  for algo, seed in missing]
@@ -139,7 +129,7 @@ def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs
         for seed in seeds:
             config = configured(algo, seed)
             run_dir = Path(runs_dir) / f"{algo}-seed{seed}"
-            if not _finished(run_dir, config):
+            if not finished_run(run_dir, config):
                 summaries[f"{algo}/{seed}"] = train_flocking(algo, config, run_dir,
                                                              progress=progress)
             per_seed.append(read_curve(run_dir))
@@ -160,7 +150,15 @@ def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs
                  for algo, c in curves.items()}
         gaps = {algo: paired_gap(curves[algo], curves["ddpg"]) for algo in algos if algo != "ddpg"}
         for gap in gaps.values():
-            gap["ci95"] = confidence_half_width(np.array(gap["per_seed"])).tolist()
+            diff = np.array(gap["per_seed"])
+            gap["ci95"] = confidence_half_width(diff).tolist()
+            late = np.array(gap["episodes"]) >= gap["episodes"][-1] / 2
+            per_seed = diff[:, late].mean(1)
+            gap["second_half"] = dict(from_episode=float(np.array(gap["episodes"])[late][0]),
+                                      mean=float(per_seed.mean()),
+                                      ci95=float(confidence_half_width(per_seed[:, None])[0]),
+                                      per_seed=per_seed.tolist())
+            gap["ahead"], gap["pairs"] = int(np.sum(diff > 0)), int(diff.size)
         result.update(episodes_to_reach_ddpg_final=reach, paired_gaps=gaps)
         if "cacer" in gaps:
             result.update(cacer_reaches_ddpg_final_first=reach["cacer"] < reach["ddpg"],
@@ -303,6 +301,11 @@ def format_result(name: str, result: dict) -> str:
         lines.append(f"{algo.upper()} - DDPG on the same training episodes: {gap['mean'][-1]:+.4f} "
                      f"(95% CI +-{band:.4f}) at {gap['episodes'][-1]:.0f} episodes, above zero at "
                      f"{sum(m > 0 for m in gap['mean'])} of {len(gap['mean'])} log rows")
+        if "second_half" in gap:
+            half = gap["second_half"]
+            lines.append(f"  mean over {half['from_episode']:.0f}-{gap['episodes'][-1]:.0f} episodes: "
+                         f"{half['mean']:+.4f} (95% CI +-{half['ci95']:.4f}); ahead in "
+                         f"{gap['ahead']} of {gap['pairs']} seed-by-row pairs")
     lines.append(f"(seeds {', '.join(map(str, result['seeds']))}; GAve = averaged reward over "
                  "the last 100 episodes)")
     return "\n".join(lines)

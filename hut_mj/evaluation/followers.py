@@ -5,7 +5,9 @@ For each initial-heading condition of the paper ([-90, 90], [-60, 60], [-30, 30]
 ``seed, seed + 1, ...`` (the same for every follower) run as N copies of the batched suite.
 Per episode: the averaged reward (mean over decisions), the time inside the ring (fraction of
 decisions), and the mean distance error (mean distance outside the ring, m). Reported: mean and
-standard deviation over episodes, as a table, JSON, and a box plot like the paper's Fig. 10(c).
+standard deviation over episodes, and for every pair of followers the paired difference on the
+same episodes (mean, standard error, episodes ahead), as a table, JSON, and a box plot like the
+paper's Fig. 10(c).
 """
 
 from __future__ import annotations
@@ -18,10 +20,13 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
+from hut_mj.evaluation.stats import paired_stats
 from hut_mj.policies import resolve
 from hut_mj.suite.batched import BatchedEnv
 
 CONDITIONS = ("heading90", "heading60", "heading30")
+#: the per-episode figures of ``run_episodes``
+METRICS = ("reward", "time_in_ring", "distance_error")
 
 
 def run_episodes(follower, task: str, episodes: int, seed: int,
@@ -106,8 +111,29 @@ def compare(followers, episodes: int = 10, seed: int = 0, conditions=CONDITIONS,
         wall[f"{name}/{condition}"] = time.perf_counter() - t0
         keep(name, condition, figures)
     return dict(followers=list(resolved), conditions=list(conditions), episodes=episodes,
-                seeds=list(range(seed, seed + episodes)), results=results, wall_seconds=wall,
-                versions=_versions())
+                seeds=list(range(seed, seed + episodes)), results=results,
+                paired=paired_differences(results, list(resolved), list(conditions)),
+                wall_seconds=wall, versions=_versions())
+
+
+def paired_differences(results: dict, followers: list[str], conditions: list[str]) -> dict:
+    """Every pair of followers, in listed order (``"a - b"``), on every condition and metric:
+    the mean and standard error of a's figure minus b's on the same episodes, and on how many
+    episodes a's is higher and lower. Pairing removes the episode-to-episode swings of
+    difficulty, which are larger than most gaps between followers."""
+    out = {}
+    for i, a in enumerate(followers):
+        for b in followers[i + 1:]:
+            out[f"{a} - {b}"] = {condition: {metric: _paired(
+                results[a][condition][metric]["per_episode"],
+                results[b][condition][metric]["per_episode"]) for metric in METRICS}
+                for condition in conditions}
+    return out
+
+
+def _paired(a, b) -> dict:
+    d = np.asarray(a, float) - np.asarray(b, float)
+    return dict(paired_stats(d), higher=int(np.sum(d > 0)), lower=int(np.sum(d < 0)))
 
 
 def format_table(result: dict) -> str:
@@ -122,6 +148,18 @@ def format_table(result: dict) -> str:
                          f"{r['distance_error']['mean']:13.1f}")
     lines.append(f"({result['episodes']} episodes per cell, seeds {result['seeds'][0]}.."
                  f"{result['seeds'][-1]}, the same for every follower)")
+    if result.get("paired"):
+        width = max(len(pair) for pair in result["paired"])
+        lines += ["", "paired difference of the averaged reward on the same episodes: "
+                  "mean +- standard error (episodes ahead)",
+                  f"{'':{width}} " + " ".join(f"{c:>24}" for c in result["conditions"])]
+        for pair, by_condition in result["paired"].items():
+            cells = []
+            for condition in result["conditions"]:
+                r = by_condition[condition]["reward"]
+                se = f"{r['se']:.4f}" if r["n"] > 1 else "n/a"
+                cells.append(f"{r['mean']:+.4f} +- {se} ({r['higher']:>3})".rjust(24))
+            lines.append(f"{pair:{width}} " + " ".join(cells))
     return "\n".join(lines)
 
 

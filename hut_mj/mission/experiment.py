@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from hut_mj.evaluation.stats import paired_stats
 from hut_mj.mission.executor import MissionConfig
 from hut_mj.mission.run import MissionResult, check_config, fly_batch, fly_heuristic_batch
 from hut_mj.outputs import save_figure, write_json
@@ -63,20 +64,6 @@ def _spread(values) -> dict[str, float]:
     values = np.asarray(values, float)
     return {"count": int(values.size), "median": float(np.median(values)), "mean": float(values.mean()),
             "p95": float(np.percentile(values, 95)), "max": float(values.max())}
-
-
-def paired_stats(differences) -> dict[str, Any]:
-    """Mean and standard error of paired differences (the finite ones), and how many.
-
-    Returns:
-        ``{"mean", "se", "n"}``; ``mean`` and ``se`` are None without a difference, ``se`` 0 with one.
-    """
-    d = np.asarray(differences, float)
-    d = d[np.isfinite(d)]
-    if d.size == 0:
-        return {"mean": None, "se": None, "n": 0}
-    return {"mean": float(d.mean()), "se": float(d.std(ddof=1) / math.sqrt(d.size)) if d.size > 1 else 0.0,
-            "n": int(d.size)}
 
 
 def _paired(a: list[MissionResult], b: list[MissionResult]) -> dict[str, float]:

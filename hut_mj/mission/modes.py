@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from hut_mj.mission.executor import MissionConfig, NAMES
-from hut_mj.mission.experiment import paired_stats
+from hut_mj.evaluation.stats import paired_stats
 from hut_mj.mission.run import MissionResult, check_config, fly_batch
 from hut_mj.outputs import save_figure, write_json
 
