@@ -4,15 +4,15 @@ scenarios (episodes end only at the time limit, so one seed flies the same scena
 same order whatever the learner does; beta anneals over the run's length, so the defaults are
 retrained at that length too).
 
-Variants: ``default`` (alpha 0.6, beta0 0.4), ``alpha0.3``, ``alpha1.0`` (the priority
-exponent: nearer uniform, fully proportional), ``beta1.0`` (full importance-sampling
-correction from the start).
+Variants of the priority exponent, the knob that shapes both memories' sampling: ``default``
+(alpha 0.6, beta0 0.4), ``alpha0.3`` (nearer uniform) and ``alpha1.0`` (fully proportional).
 
 Usage: python scripts/dper_sweep.py [--episodes 400] [--seed 0] [--only NAME,...]
        [--runs-dir runs/dper-sweep] [--out out/dper-sweep] [--threads 1]
 Trains the variants missing in RUNS_DIR (``--only``: just those, e.g. to train two sets side
 by side), reuses finished ones, and when every variant is there prints a table and writes
-OUT/dper_sweep.json and OUT/dper_sweep.png. About 4.5 min per 400-episode run on one thread here.
+OUT/dper_sweep.json and OUT/dper_sweep.png. About 8 min per 400-episode run (448 episodes:
+whole batches of 64) on one thread here.
 """
 
 from __future__ import annotations
@@ -30,8 +30,7 @@ from hut_mj.outputs import save_figure, write_json
 from rl.flocking import DPERConfig
 from rl.train import train_flocking
 
-VARIANTS = {"default": {}, "alpha0.3": {"alpha": 0.3}, "alpha1.0": {"alpha": 1.0},
-            "beta1.0": {"beta0": 1.0}}
+VARIANTS = {"default": {}, "alpha0.3": {"alpha": 0.3}, "alpha1.0": {"alpha": 1.0}}
 
 
 def read_rows(run_dir: Path) -> dict[str, np.ndarray]:
