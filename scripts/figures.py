@@ -618,9 +618,15 @@ register(Figure("learning-curves-dper", ["hut", "experiment", "learning-curves",
 
 
 def _follower_label(name: str) -> str:
+    """``runs/cacer-dper-seed0/policy.pt`` -> ``CACER-DPER, run seed 0``; ``cacer`` -> ``CACER (shipped)``."""
     if name.endswith(".pt"):
-        return f"CACER-DPER ({Path(name).parent.name})"
-    return ALGO_LABELS.get(name, FOLLOWER_LABELS.get(name, name))
+        run = re.fullmatch(r"(?P<algo>[\w-]+)-seed(?P<seed>\d+)", Path(name).parent.name)
+        if run is None:
+            return name
+        return f"{ALGO_LABELS.get(run['algo'], run['algo'])}, run seed {run['seed']}"
+    if name in ALGO_LABELS:
+        return f"{ALGO_LABELS[name]} (shipped)"
+    return FOLLOWER_LABELS.get(name, name)
 
 
 def followers_paired(data: dict) -> str:
@@ -656,6 +662,13 @@ def followers_paired(data: dict) -> str:
             "every follower). Averaged episode reward, mean +- std over episodes (time inside the ring):\n\n"
             + first + "\n\nPaired differences on the same episodes, mean +- standard error (episodes on which "
               "the first is ahead):\n\n" + second + "\n")
+
+
+register(Figure("dper-followers", ["hut", "compare", "followers", "--followers",
+                                   "cacer,ddpg,runs/cacer-seed0/policy.pt,runs/ddpg-seed0/policy.pt,"
+                                   "runs/cacer-dper-seed0/policy.pt", "--episodes", "60", "--seed", "1000",
+                                   "--out", "{out}/followers.json", "--plot", "{out}/followers.png"],
+                "followers.json", {"table": followers_paired}, [("followers.png", "dper_followers.png")]))
 
 
 def dper_sweep(data: dict) -> str:
