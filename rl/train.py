@@ -105,7 +105,9 @@ class Bookkeeper:
         self.losses: dict[str, list[float]] = collections.defaultdict(list)
         self.next_log = (episodes // config.log_every + 1) * config.log_every
         self.next_checkpoint = (episodes // config.checkpoint_every + 1) * config.checkpoint_every
-        self.bar = tqdm(total=config.episodes, initial=episodes, desc=f"train {algo}",
+        # the copies end their episodes together: training runs whole batches of num_envs
+        total = -(-config.episodes // config.num_envs) * config.num_envs
+        self.bar = tqdm(total=total, initial=episodes, desc=f"train {algo}",
                         disable=not progress, unit="ep")
 
     @property

@@ -21,7 +21,9 @@ the code gives: ``tests/test_figures.py`` checks that every block is what its JS
 
 Learning curves (``hut experiment learning-curves``) train 6 networks from scratch, hours on
 this machine; they are registered like the rest, so ``python scripts/figures.py
-learning-curves`` regenerates them.
+learning-curves`` regenerates them. ``learning-curves-dper`` trains its 15 runs into ``runs/``
+(or reuses those there: about 3 core-hours here), and ``dper-followers`` flies three of them,
+so it runs after it.
 """
 
 from __future__ import annotations
@@ -604,10 +606,17 @@ def learning_curves_dper(data: dict) -> str:
                      "never" if steps == float("inf") else thousands(steps), *tail])
     seeds = r["seeds"]
     half_from = next(iter(gaps.values()))["second_half"]["from_episode"] if gaps else None
+    variant = r.get("dper_gap_to_cacer")
+    if variant is not None:
+        half = variant["second_half"]
+        rows.append(["CACER-DPER - CACER", *(["-"] * (len(picks) + 2)),
+                     signed(variant["mean"][-1], variant["ci95"][-1], 3), signed(half["mean"], half["ci95"], 3),
+                     f"{variant['ahead']} / {variant['pairs']}"])
     return (table(header, rows)
             + f"\n\nGAve: mean over seeds {seeds[0]}-{seeds[-1]} +- the half-width of its 95 % confidence "
               "interval (Student's t over seeds). Gap: the algorithm's GAve minus DDPG's on the same seed "
-              "(the same training scenarios), mean +- 95 % half-width over seeds; the second half averages "
+              "(the same training scenarios), mean +- 95 % half-width over seeds; the last row is CACER-DPER's "
+              "gap to CACER, the same way; the second half averages "
               f"each seed's gap over the rows from {thousands(half_from or 0)} episodes on.\n")
 
 
@@ -674,12 +683,14 @@ register(Figure("dper-followers", ["hut", "compare", "followers", "--followers",
 def dper_sweep(data: dict) -> str:
     r = data["result"]
     rows = []
-    for name, v in r["variants"].items():
+    for name, v in sorted(r["variants"].items(), key=lambda item: item[0] != "default"):
         changes = ", ".join(f"{k} {x}" for k, x in v["changes"].items()) or "alpha 0.6, beta0 0.4 (defaults)"
         rows.append([name, changes, f"{v['final_gave']:.2f}", f"{v['gap_to_default_mean']:+.3f}",
                      f"{v['gap_to_default_second_half']:+.3f}", f"{v['rows_ahead']} / {v['rows']}",
                      f"{v['positive_fraction_mean']:.3f}", f"{v['is_weight_final']:.3f}"])
-    return (f"Seed {r['seed']}, {r['episodes']} episodes each (`python scripts/dper_sweep.py`):\n\n"
+    trained = next(iter(r["variants"].values()))["episodes"][-1]
+    return (f"Seed {r['seed']}, {thousands(trained)} episodes each ({r['episodes']} asked for, in whole batches of "
+            f"64; `python scripts/dper_sweep.py`):\n\n"
             + table(["variant", "replay knobs", "final GAve", "gap to default, all rows", "second half",
                      "rows ahead", "share of d > 0", "final IS weight"], rows) + "\n")
 

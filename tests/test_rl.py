@@ -690,16 +690,19 @@ def test_learning_curves_train_cacer_dper_with_95_percent_bands(tmp_path):
     try:
         result = experiments.learning_curves(seeds=(0, 1), runs_dir=tmp_path / "runs",
                                              out_dir=tmp_path / "out", progress=False,
-                                             algos=("cacer-dper", "ddpg"))
+                                             algos=("cacer-dper", "ddpg", "cacer"))
     finally:
         experiments.FLOCKING_CONFIG = original
-    assert set(result["training"]) == {"cacer-dper/0", "cacer-dper/1", "ddpg/0", "ddpg/1"}
+    assert set(result["training"]) == {f"{a}/{s}" for a in ("cacer-dper", "ddpg", "cacer") for s in (0, 1)}
+    variant = result["dper_gap_to_cacer"]  # the variant against the specified algorithm
+    np.testing.assert_allclose(variant["per_seed"], np.array(result["curves"]["cacer-dper"]["per_seed"])
+                               - np.array(result["curves"]["cacer"]["per_seed"]))
     curve = result["curves"]["cacer-dper"]
     values = np.array(curve["per_seed"])
     # two seeds: t(0.975, 1) = 12.706 times the standard error
     expected = 12.7062047 * values.std(0, ddof=1) / np.sqrt(2)
     np.testing.assert_allclose(curve["ci95"], expected, rtol=1e-6)
-    assert set(result["paired_gaps"]) == {"cacer-dper"} and "paired_gap" not in result
+    assert set(result["paired_gaps"]) == {"cacer-dper", "cacer"}
     gap = result["paired_gaps"]["cacer-dper"]
     diff = np.array(gap["per_seed"])
     late = np.array(gap["episodes"]) >= gap["episodes"][-1] / 2
@@ -708,5 +711,6 @@ def test_learning_curves_train_cacer_dper_with_95_percent_bands(tmp_path):
     assert gap["ahead"] == int(np.sum(diff > 0)) and gap["pairs"] == diff.size
     text = experiments.format_result("learning-curves", result)
     assert "CACER-DPER - DDPG on the same training episodes" in text and "seed-by-row pairs" in text
+    assert "CACER-DPER - CACER on the same training episodes" in text
     with pytest.raises(ValueError, match="distinct algorithms"):
         experiments.learning_curves(algos=("cacer", "cacer"), runs_dir=tmp_path, out_dir=tmp_path)

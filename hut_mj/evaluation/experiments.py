@@ -62,16 +62,17 @@ def episodes_to_reach(episodes: np.ndarray, gave: np.ndarray, level: float) -> f
     return float(episodes[hit[0]]) if hit.size else float("inf")
 
 
-def paired_gap(cacer: dict, ddpg: dict) -> dict:
-    """CACER's GAve minus DDPG's, row by row and seed by seed: with one seed both fly the same
-    training scenarios in the same order (time-limit episodes only), so the row-to-row swings of
-    scenario difficulty, larger than the gap itself, cancel."""
-    length = min(len(cacer["episodes"]), len(ddpg["episodes"]))
-    if cacer["episodes"][:length] != ddpg["episodes"][:length]:
-        raise ValueError("CACER and DDPG runs logged different episode counts; train both with "
-                         "the same configuration")
-    diff = (np.array(cacer["per_seed"])[:, :length] - np.array(ddpg["per_seed"])[:, :length])
-    return dict(episodes=cacer["episodes"][:length], mean=diff.mean(0).tolist(),
+def paired_gap(a: dict, b: dict) -> dict:
+    """Curve ``a``'s GAve minus curve ``b``'s (CACER's minus DDPG's, say), row by row and seed by
+    seed: with one seed both fly the same training scenarios in the same order (time-limit
+    episodes only), so the row-to-row swings of scenario difficulty, larger than the gap itself,
+    cancel."""
+    length = min(len(a["episodes"]), len(b["episodes"]))
+    if a["episodes"][:length] != b["episodes"][:length]:
+        raise ValueError("the two algorithms' runs logged different episode counts; train both "
+                         "with the same configuration")
+    diff = (np.array(a["per_seed"])[:, :length] - np.array(b["per_seed"])[:, :length])
+    return dict(episodes=a["episodes"][:length], mean=diff.mean(0).tolist(),
                 std=diff.std(0).tolist(), per_seed=diff.tolist())
 
 
@@ -148,25 +149,35 @@ def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs
         ddpg_final = curves["ddpg"]["final_mean"]
         reach = {algo: episodes_to_reach(np.array(c["episodes"]), np.array(c["mean"]), ddpg_final)
                  for algo, c in curves.items()}
-        gaps = {algo: paired_gap(curves[algo], curves["ddpg"]) for algo in algos if algo != "ddpg"}
-        for gap in gaps.values():
-            diff = np.array(gap["per_seed"])
-            gap["ci95"] = confidence_half_width(diff).tolist()
-            late = np.array(gap["episodes"]) >= gap["episodes"][-1] / 2
-            per_seed = diff[:, late].mean(1)
-            gap["second_half"] = dict(from_episode=float(np.array(gap["episodes"])[late][0]),
-                                      mean=float(per_seed.mean()),
-                                      ci95=float(confidence_half_width(per_seed[:, None])[0]),
-                                      per_seed=per_seed.tolist())
-            gap["ahead"], gap["pairs"] = int(np.sum(diff > 0)), int(diff.size)
+        gaps = {algo: _gap_figures(paired_gap(curves[algo], curves["ddpg"]))
+                for algo in algos if algo != "ddpg"}
         result.update(episodes_to_reach_ddpg_final=reach, paired_gaps=gaps)
         if "cacer" in gaps:
             result.update(cacer_reaches_ddpg_final_first=reach["cacer"] < reach["ddpg"],
                           paired_gap=gaps["cacer"])
+    if "cacer" in curves and "cacer-dper" in curves:
+        # the variant against the specified algorithm, on the same seeds and scenarios
+        result["dper_gap_to_cacer"] = _gap_figures(paired_gap(curves["cacer-dper"], curves["cacer"]))
     out = Path(out_dir)
     write_json(out / "learning_curves.json", result)
     _plot_learning_curves(result, out / "learning_curves.png")
     return result
+
+
+def _gap_figures(gap: dict) -> dict:
+    """A paired gap (``paired_gap``) with its 95 % band row by row, its mean over the second half
+    of training (seed by seed, then the band over seeds), and how many seed-by-row pairs are
+    above zero."""
+    diff = np.array(gap["per_seed"])
+    gap["ci95"] = confidence_half_width(diff).tolist()
+    late = np.array(gap["episodes"]) >= gap["episodes"][-1] / 2
+    per_seed = diff[:, late].mean(1)
+    gap["second_half"] = dict(from_episode=float(np.array(gap["episodes"])[late][0]),
+                              mean=float(per_seed.mean()),
+                              ci95=float(confidence_half_width(per_seed[:, None])[0]),
+                              per_seed=per_seed.tolist())
+    gap["ahead"], gap["pairs"] = int(np.sum(diff > 0)), int(diff.size)
+    return gap
 
 
 def _plot_learning_curves(result: dict, path) -> None:
@@ -306,6 +317,13 @@ def format_result(name: str, result: dict) -> str:
             lines.append(f"  mean over {half['from_episode']:.0f}-{gap['episodes'][-1]:.0f} episodes: "
                          f"{half['mean']:+.4f} (95% CI +-{half['ci95']:.4f}); ahead in "
                          f"{gap['ahead']} of {gap['pairs']} seed-by-row pairs")
+    if "dper_gap_to_cacer" in result:
+        gap = result["dper_gap_to_cacer"]
+        half = gap["second_half"]
+        lines.append(f"CACER-DPER - CACER on the same training episodes: {gap['mean'][-1]:+.4f} "
+                     f"(95% CI +-{gap['ci95'][-1]:.4f}) at {gap['episodes'][-1]:.0f} episodes; mean over "
+                     f"{half['from_episode']:.0f}-{gap['episodes'][-1]:.0f}: {half['mean']:+.4f} "
+                     f"(+-{half['ci95']:.4f}); ahead in {gap['ahead']} of {gap['pairs']} seed-by-row pairs")
     lines.append(f"(seeds {', '.join(map(str, result['seeds']))}; GAve = averaged reward over "
                  "the last 100 episodes)")
     return "\n".join(lines)
