@@ -4,8 +4,11 @@ scenarios (episodes end only at the time limit, so one seed flies the same scena
 same order whatever the learner does; beta anneals over the run's length, so the defaults are
 retrained at that length too).
 
-Variants of the priority exponent, the knob that shapes both memories' sampling: ``default``
-(alpha 0.6, beta0 0.4), ``alpha0.3`` (nearer uniform) and ``alpha1.0`` (fully proportional).
+Variants, one knob at a time from the defaults (alpha 0.6, beta0 0.4, memories of 50,000 and
+25,000): the priority exponent, which shapes both memories' sampling, at ``alpha0.3`` (nearer
+uniform) and ``alpha1.0`` (fully proportional); ``beta1.0``, the full importance-sampling
+correction from the start; ``small``, memories of 20,000 (critic) and 5,000 (actor), small
+enough to wrap within a short run (the defaults' fill at about 420 and 700 episodes).
 
 Usage: python scripts/dper_sweep.py [--episodes 400] [--seed 0] [--only NAME,...]
        [--runs-dir runs/dper-sweep] [--out out/dper-sweep] [--threads 1]
@@ -30,7 +33,9 @@ from hut_mj.outputs import save_figure, write_json
 from rl.flocking import DPERConfig
 from rl.train import train_flocking
 
-VARIANTS = {"default": {}, "alpha0.3": {"alpha": 0.3}, "alpha1.0": {"alpha": 1.0}}
+VARIANTS = {"default": {}, "alpha0.3": {"alpha": 0.3}, "alpha1.0": {"alpha": 1.0},
+            "beta1.0": {"beta0": 1.0},
+            "small": {"critic_buffer_size": 20_000, "actor_buffer_size": 5_000}}
 
 
 def read_rows(run_dir: Path) -> dict[str, np.ndarray]:
