@@ -278,15 +278,16 @@ def _train_sweep(args: argparse.Namespace, algo: str, config, ray) -> int:
                        threads=args.threads if ray is None else None))
              for seed in args.seeds]
     failed: dict[str, str] = {}
+    written = {}
+
+    def write(name, result):  # each run lands in its directory as soon as it comes back
+        written[name] = train.write_unit(result, runs[int(name.removeprefix("seed "))])
+
     try:
-        results = run_units(units, ray, progress=not args.no_progress, desc=f"train {algo}")
+        run_units(units, ray, progress=not args.no_progress, desc=f"train {algo}", on_result=write)
     except UnitsFailed as error:
-        results, failed = error.finished, error.failed
-    summaries = {}
-    for seed in args.seeds:
-        name = f"seed {seed}"
-        if name in results:
-            summaries[seed] = train.write_unit(results[name], runs[seed])
+        failed = error.failed
+    summaries = {seed: written[f"seed {seed}"] for seed in args.seeds if f"seed {seed}" in written}
     if args.json:
         print(json.dumps({str(k): v for k, v in summaries.items()}, indent=2))
     else:

@@ -118,8 +118,13 @@ def _run_unit(function: Callable[..., Any], kwargs: dict, cpus: int) -> Any:
 
 
 def run_units(units: Sequence[Unit], ray: RayOptions | None = None, progress: bool = True,
-              desc: str = "units") -> dict[str, Any]:
+              desc: str = "units", on_result: Callable[[str, Any], None] | None = None
+              ) -> dict[str, Any]:
     """Run every unit; return {name: result} in the units' order.
+
+    ``on_result(name, result)`` runs on the driver as each unit comes back (in the order they
+    finish), so a long sweep can write each unit's output at once: an interrupted sweep then
+    keeps every unit finished before it.
 
     Raises:
         ValueError: two units share a name.
@@ -134,11 +139,13 @@ def run_units(units: Sequence[Unit], ray: RayOptions | None = None, progress: bo
         results = {}
         for unit in tqdm(units, desc=desc, disable=not progress):
             results[unit.name] = unit.function(**unit.kwargs)
+            if on_result is not None:
+                on_result(unit.name, results[unit.name])
         return results
-    return _run_on_ray(units, ray, progress, desc)
+    return _run_on_ray(units, ray, progress, desc, on_result)
 
 
-def _run_on_ray(units: Sequence[Unit], options: RayOptions, progress: bool, desc: str):
+def _run_on_ray(units: Sequence[Unit], options: RayOptions, progress: bool, desc: str, on_result):
     ray = require_ray()
     started = not ray.is_initialized()
     if started:
@@ -166,6 +173,9 @@ def _run_on_ray(units: Sequence[Unit], options: RayOptions, progress: bool, desc
                         failed[name] = f"{type(cause).__name__}: {cause}"
                     except ray.exceptions.RayError as error:  # the worker died past its retries
                         failed[name] = f"{type(error).__name__}: {error}"
+                    else:
+                        if on_result is not None:
+                            on_result(name, results[name])
                     bar.update(1)
     finally:
         if started:

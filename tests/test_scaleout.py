@@ -48,10 +48,20 @@ def test_units_come_back_in_order(local_ray):
     assert list(run_units(units, local_ray, progress=False)) == [f"u{i}" for i in range(5)]
 
 
+def test_each_result_is_handed_over_as_it_comes_back(local_ray):
+    units = [Unit(f"u{i}", square, dict(x=i)) for i in range(4)]
+    for ray in (None, local_ray):
+        seen = {}
+        results = run_units(units, ray, progress=False, on_result=seen.__setitem__)
+        assert seen == results == {f"u{i}": i * i for i in range(4)}
+
+
 def test_a_failed_unit_is_reported_by_name_and_the_finished_are_kept(local_ray):
     units = [Unit(f"x={i}", fail_on_three, dict(x=i)) for i in range(5)]
+    seen = {}
     with pytest.raises(UnitsFailed) as caught:
-        run_units(units, local_ray, progress=False)
+        run_units(units, local_ray, progress=False, on_result=seen.__setitem__)
+    assert seen == {"x=0": 0, "x=1": 1, "x=2": 2, "x=4": 4}  # handed over before the failure is raised
     assert list(caught.value.failed) == ["x=3"]
     assert "ValueError: no threes, got 3" in caught.value.failed["x=3"]
     assert caught.value.finished == {"x=0": 0, "x=1": 1, "x=2": 2, "x=4": 4}

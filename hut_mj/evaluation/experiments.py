@@ -96,7 +96,8 @@ def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs
     DDPG's final GAve, and each one's paired gap to DDPG (same seeds, same scenarios).
 
     ``ray`` (``hut_mj.scaleout.RayOptions``) trains the missing runs as Ray tasks, one per
-    (algorithm, seed), each written into its run directory here as it returns."""
+    (algorithm, seed), each written into its run directory here as it returns, so an interrupted
+    sweep keeps (and a rerun reuses) every run finished before it."""
     from rl.flocking import flocking_config
     from rl.runs import config_dict
     from rl.train import train_flocking, train_unit, write_unit
@@ -122,9 +123,13 @@ def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs
         units = [Unit(f"{algo}/{seed}", train_unit,
                       dict(domain="flocking", algo=algo, config=config_dict(configured(algo, seed))))
                  for algo, seed in missing]
-        for (algo, seed), result in zip(missing, run_units(units, ray, progress,
-                                                           "learning curves").values()):
-            summaries[f"{algo}/{seed}"] = write_unit(result, Path(runs_dir) / f"{algo}-seed{seed}")
+
+        def write(name, result):  # each run lands in runs_dir as soon as it comes back
+            algo, seed = name.rsplit("/", 1)
+            summaries[name] = write_unit(result, Path(runs_dir) / f"{algo}-seed{seed}")
+
+        run_units(units, ray, progress, "learning curves", on_result=write)
+        summaries = {f"{algo}/{seed}": summaries[f"{algo}/{seed}"] for algo, seed in missing}
     for algo in algos:
         per_seed = []
         for seed in seeds:
