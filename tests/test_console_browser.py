@@ -119,11 +119,24 @@ def test_switch_to_mixed_then_veto_one_proposal_and_let_the_next_pass(page):
     page.click("#modes button[data-mode=mixed]")
     page.wait_for_function("window.hut.state().mode === 'mixed'", timeout=30_000)
     # a proposal with most of its window ahead (20 s of mission time: 2.5 s here)
-    fresh = ("window.hut.state().pending.find(p => p.deadline !== null && "
-             "p.deadline - window.hut.state().time > 12)")
-    vetoed = page.wait_for_function(f"(() => {{ const p = {fresh}; return p ? p.id : null; }})()",
-                                    timeout=90_000).json_value()
-    page.locator(f".msg.proposal[data-proposal='{vetoed}'] button.veto").click()
+    # On a loaded machine the window can close while the click waits for the button to settle
+    # (the message list scrolls as messages arrive); then the next fresh proposal is taken.
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    vetoed, tried = None, -1
+    for _ in range(3):
+        fresh = ("window.hut.state().pending.find(p => p.deadline !== null && "
+                 f"p.id > {tried} && p.deadline - window.hut.state().time > 12)")
+        candidate = page.wait_for_function(f"(() => {{ const p = {fresh}; return p ? p.id : null; }})()",
+                                           timeout=90_000).json_value()
+        try:
+            page.locator(f".msg.proposal[data-proposal='{candidate}'] button.veto").click(timeout=10_000)
+        except PlaywrightTimeout:
+            tried = candidate
+            continue
+        vetoed = candidate
+        break
+    assert vetoed is not None, "three proposals in a row closed before their veto button could be clicked"
     page.wait_for_function(f"window.hut.messages().some(m => m.kind === 'decision' && "
                            f"m.data.decision.proposal.id === {vetoed})", timeout=30_000)
     decision = _decision(page, vetoed)
