@@ -278,10 +278,10 @@ def _train_sweep(args: argparse.Namespace, algo: str, config, ray) -> int:
                        threads=args.threads if ray is None else None))
              for seed in args.seeds]
     failed: dict[str, str] = {}
-    written = {}
+    written, directory = {}, {f"seed {seed}": runs[seed] for seed in args.seeds}
 
     def write(name, result):  # each run lands in its directory as soon as it comes back
-        written[name] = train.write_unit(result, runs[int(name.removeprefix("seed "))])
+        written[name] = train.write_unit(result, directory[name])
 
     try:
         run_units(units, ray, progress=not args.no_progress, desc=f"train {algo}", on_result=write)

@@ -318,17 +318,19 @@ def format_result(name: str, result: dict) -> str:
                      f"(95% CI +-{band:.4f}) at {gap['episodes'][-1]:.0f} episodes, above zero at "
                      f"{sum(m > 0 for m in gap['mean'])} of {len(gap['mean'])} log rows")
         if "second_half" in gap:
-            half = gap["second_half"]
-            lines.append(f"  mean over {half['from_episode']:.0f}-{gap['episodes'][-1]:.0f} episodes: "
-                         f"{half['mean']:+.4f} (95% CI +-{half['ci95']:.4f}); ahead in "
-                         f"{gap['ahead']} of {gap['pairs']} seed-by-row pairs")
+            lines.append(_second_half_line(gap))
     if "dper_gap_to_cacer" in result:
         gap = result["dper_gap_to_cacer"]
-        half = gap["second_half"]
         lines.append(f"CACER-DPER - CACER on the same training episodes: {gap['mean'][-1]:+.4f} "
-                     f"(95% CI +-{gap['ci95'][-1]:.4f}) at {gap['episodes'][-1]:.0f} episodes; mean over "
-                     f"{half['from_episode']:.0f}-{gap['episodes'][-1]:.0f}: {half['mean']:+.4f} "
-                     f"(+-{half['ci95']:.4f}); ahead in {gap['ahead']} of {gap['pairs']} seed-by-row pairs")
+                     f"(95% CI +-{gap['ci95'][-1]:.4f}) at {gap['episodes'][-1]:.0f} episodes")
+        lines.append(_second_half_line(gap))
     lines.append(f"(seeds {', '.join(map(str, result['seeds']))}; GAve = averaged reward over "
                  "the last 100 episodes)")
     return "\n".join(lines)
+
+
+def _second_half_line(gap: dict) -> str:
+    half = gap["second_half"]
+    return (f"  mean over {half['from_episode']:.0f}-{gap['episodes'][-1]:.0f} episodes: "
+            f"{half['mean']:+.4f} (95% CI +-{half['ci95']:.4f}); ahead in "
+            f"{gap['ahead']} of {gap['pairs']} seed-by-row pairs")
