@@ -71,6 +71,58 @@ def test_commands_from_the_page_reach_the_mission_and_bad_ones_are_refused(flown
     assert log.outcome["end"] == "stopped" and log.outcome["mission_time"] == 70.0
 
 
+def test_a_veto_that_would_reach_the_mission_after_its_proposal_runs_is_refused_at_once(tmp_path):
+    """The decision at a proposal's deadline runs it before it takes up any answer, so a veto sent
+    once the decision before it has begun is refused on the spot, not sent and lost."""
+    session = ConsoleSession(0, MissionConfig(mode="mixed", veto_window=10.0), speed=math.inf, out=tmp_path)
+    dt = session.flight.decision_interval
+    proposal = None
+    for _ in range(80):
+        session.step()
+        timed = [p for p in session.snapshot()["pending"] if p["deadline"] is not None]
+        if timed:
+            proposal = timed[0]
+            break
+    assert proposal is not None, "no proposal with a veto window in 80 s of mixed mode"
+    veto = _command(kind="veto", proposal=proposal["id"])
+    while session.operator.next_decision() < proposal["deadline"] - 1e-9:
+        assert parse_message(veto, session.operator.next_decision(), session.operator.display, session.bounds)
+        session.step()
+    assert any(p["id"] == proposal["id"] for p in session.snapshot()["pending"])  # still shown open
+    late = session.submit(veto)
+    assert not late.ok and f"too late: proposal {proposal['id']} runs at t={proposal['deadline']:g} s" in late.text
+    session.step()
+    ran = [m for m in session.snapshot()["messages"] if m["kind"] == "decision"
+           and m["data"]["decision"]["proposal"]["id"] == proposal["id"]]
+    assert [m["data"]["decision"]["outcome"] for m in ran] == ["run"] and ran[0]["time"] == proposal["deadline"]
+    session.stop()
+    assert not any(c.kind == "veto" for c in read_session(session.log.path).commands)
+
+
+def test_the_console_operator_stamps_a_command_with_the_decision_that_takes_it_up(flown):
+    from hut_mj.console.operator import ConsoleOperator
+
+    with pytest.raises(ValueError, match="decision_interval must be a positive number"):
+        ConsoleOperator(0)
+    operator = ConsoleOperator(1.0)
+    assert operator.next_decision() == 1.0  # the first decision (t=0) makes the plan and takes none
+    hold = '{"type": "command", "kind": "hold", "aircraft": "MAV"}'
+
+    def make(time, display):
+        return parse_message(hold, time, display, flown[0].bounds)
+
+    assert operator.submit(make).time == 1.0
+    assert operator.due(0.0) == []  # no display yet: it waits for the second decision
+    operator.observe(0.0, [], flown[0].operator.display)
+    assert [c.time for c in operator.due(1.0)] == [1.0]
+    assert operator.next_decision() == 2.0
+    operator.due(2.0)  # the decision at t=2 has begun: what comes now waits for t=3
+    queued = operator.submit(make)
+    assert queued.time == 3.0 and operator.due(3.0) == [queued]
+    assert operator.submit(lambda time, display: Control("pause")) == Control("pause")
+    assert operator.due(4.0) == []  # a pacing control is never queued for the mission
+
+
 def test_a_session_log_replays_to_the_same_mission(flown, tmp_path):
     session = flown[0]
     report = replay(session.log.path)

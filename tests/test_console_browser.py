@@ -118,25 +118,37 @@ def test_pause_stops_the_mission_clock_and_resume_restarts_it(page):
 def test_switch_to_mixed_then_veto_one_proposal_and_let_the_next_pass(page):
     page.click("#modes button[data-mode=mixed]")
     page.wait_for_function("window.hut.state().mode === 'mixed'", timeout=30_000)
-    # a proposal with most of its window ahead (20 s of mission time: 2.5 s here)
-    # On a loaded machine the window can close while the click waits for the button to settle
-    # (the message list scrolls as messages arrive); then the next fresh proposal is taken.
+    # The pointer rests on the message list, which holds it still, and a proposal with most of its
+    # window ahead (20 s of mission time: 2.5 s here) is vetoed. The server says at once whether the
+    # veto reaches the decision before the proposal runs: on a loaded machine the click can come too
+    # late, which must be refused on the page (or the button already disabled; then the next fresh
+    # proposal is taken), never sent and lost.
     from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
+    page.hover("#messages")
     vetoed, tried = None, -1
     for _ in range(3):
         fresh = ("window.hut.state().pending.find(p => p.deadline !== null && "
                  f"p.id > {tried} && p.deadline - window.hut.state().time > 12)")
         candidate = page.wait_for_function(f"(() => {{ const p = {fresh}; return p ? p.id : null; }})()",
                                            timeout=90_000).json_value()
+        tried = candidate
+        button = page.locator(f".msg.proposal[data-proposal='{candidate}'] button.veto")
         try:
-            page.locator(f".msg.proposal[data-proposal='{candidate}'] button.veto").click(timeout=10_000)
-        except PlaywrightTimeout:
-            tried = candidate
+            button.click(timeout=10_000)
+        except PlaywrightTimeout:  # the page closed the window first: it shows the button disabled
+            assert button.is_disabled(), "the veto button could not be clicked, yet its window is open"
             continue
-        vetoed = candidate
-        break
-    assert vetoed is not None, "three proposals in a row closed before their veto button could be clicked"
+        page.wait_for_function(f"document.getElementById('toast').textContent.includes('proposal {candidate}')",
+                               timeout=10_000)
+        toast = page.locator("#toast")
+        if toast.get_attribute("class") == "ok":
+            assert f"veto proposal {candidate}: sent" in toast.inner_text()
+            vetoed = candidate
+            break
+        assert f"too late: proposal {candidate}" in toast.inner_text(), toast.inner_text()
+        page.locator("#messages .msg.refused", has_text=f"too late: proposal {candidate}").wait_for(timeout=10_000)
+    assert vetoed is not None, "three vetoes in a row came too late"
     page.wait_for_function(f"window.hut.messages().some(m => m.kind === 'decision' && "
                            f"m.data.decision.proposal.id === {vetoed})", timeout=30_000)
     decision = _decision(page, vetoed)
@@ -156,6 +168,9 @@ def test_switch_to_mixed_then_veto_one_proposal_and_let_the_next_pass(page):
     # the vetoed one did not run: no decision ran it
     assert all(not (m["kind"] == "decision" and m["data"]["decision"]["proposal"]["id"] == vetoed
                     and m["data"]["decision"]["outcome"] == "run") for m in _messages(page))
+    page.mouse.move(5, 5)  # the pointer leaves the list: it follows the newest message again
+    page.wait_for_function("(() => { const b = document.getElementById('messages'); "
+                           "return b.scrollHeight - b.scrollTop - b.clientHeight < 40; })()", timeout=10_000)
 
 
 def test_an_aircraft_sent_to_a_clicked_point_turns_towards_it(page):

@@ -173,6 +173,10 @@ def _check_state(command: Command, display: Display | None, bounds: MapBounds) -
             raise Rejected(f"proposal {command.proposal} is not open (its window has closed or it was decided): "
                            f"nothing to {command.kind}; open now: "
                            + (", ".join(str(i) for i in sorted(open_now)) or "none"))
+        deadline = open_now[command.proposal].deadline
+        if command.time >= deadline - 1e-9:  # the decision at its deadline runs it before any answer
+            raise Rejected(f"too late: proposal {command.proposal} runs at t={deadline:g} s, and the next decision "
+                           f"that can take up a {command.kind} is at t={command.time:g} s; answer inside its window")
 
 
 class RateLimit:

@@ -26,6 +26,7 @@ from hut_mj.console.operator import ConsoleOperator
 from hut_mj.mission.executor import MissionConfig
 from hut_mj.mission.run import Flight, MissionResult, check_config
 from hut_mj.suite.events import events_to_dicts
+from hut_mj.suite.mission import Mission
 from planner.arbiter import Command
 
 
@@ -72,7 +73,7 @@ class ConsoleSession:
         if self.out.exists() and not self.out.is_dir():
             raise ValueError(f"--out {self.out} is a file; give a directory for the session's log and outputs")
         self.seed, self.speed, self.paused = seed, speed, bool(paused)
-        self.operator = ConsoleOperator()
+        self.operator = ConsoleOperator(Mission.decision_interval)
         self.operator.reset(seed)
         self.recorder = None
         if view_3d:
@@ -164,19 +165,16 @@ class ConsoleSession:
             The reply to show on the page.
         """
         with self._lock:
-            display = self.operator.display
-            time = self.flight.time
             try:
                 if self.over:
                     raise Rejected("the mission is over: the console takes no more commands")
-                item = parse_message(text, time, display, self.bounds)
+                item = self.operator.submit(lambda time, display: parse_message(text, time, display, self.bounds))
             except Rejected as error:
                 self._refuse(str(error), text)
                 return Reply(False, str(error))
             if isinstance(item, Control):
                 return self._control(item)
-            self.operator.push(item)
-            return Reply(True, f"{_describe(item)}: sent, taken up at the next decision")
+            return Reply(True, f"{_describe(item)}: sent, taken up at the decision at t={item.time:g} s")
 
     def _refuse(self, reason: str, text: str | bytes) -> None:
         raw = text.decode("utf-8", "replace") if isinstance(text, bytes) else str(text)

@@ -6,6 +6,7 @@
 const S = {
   scenario: null, now: null, messages: [], tracks: [], selected: null,
   wall: 0, threatKey: "", threat: null, ws: null, planShown: null, plansKey: "",
+  holding: false, heldAtEnd: false,
 };
 const $ = (id) => document.getElementById(id);
 
@@ -90,9 +91,19 @@ function addMessage(m) {
     el.append(answer);
   }
   const box = $("messages");
-  const atEnd = box.scrollHeight - box.scrollTop - box.clientHeight < 40;
+  const follow = !S.holding && atEnd(box);
   box.append(el);
-  if (atEnd) box.scrollTop = box.scrollHeight;
+  if (follow) box.scrollTop = box.scrollHeight;
+}
+
+// The list follows the newest message, except while the pointer is over it: what the person aims
+// at (a veto button) stays put; leaving the list catches up if it was following.
+function atEnd(box) { return box.scrollHeight - box.scrollTop - box.clientHeight < 40; }
+function holdMessages(on) {
+  const box = $("messages");
+  if (on) { S.holding = true; S.heldAtEnd = atEnd(box); return; }
+  S.holding = false;
+  if (S.heldAtEnd) box.scrollTop = box.scrollHeight;
 }
 
 function updateProposals() {
@@ -372,6 +383,8 @@ function render() {
 function tick() { if (S.now) updateProposals(); }
 
 $("map").addEventListener("click", mapClick);
+$("messages").addEventListener("pointerenter", () => holdMessages(true));
+$("messages").addEventListener("pointerleave", () => holdMessages(false));
 for (const b of document.querySelectorAll("#modes button")) b.onclick = () => command("mode", { mode: b.dataset.mode });
 $("pause").onclick = () => send({ type: "control", action: S.now && !S.now.paused && S.now.started ? "pause" : "resume" });
 $("speed").onchange = (e) => send({ type: "control", action: "speed", value: Number(e.target.value) });
