@@ -151,7 +151,7 @@ def _add_ray_flags(parser: argparse.ArgumentParser, units: str) -> None:
     parser.add_argument("--num-cpus", type=_positive, help="cores of the local Ray (default: all)")
 
 
-def _seed_list(text: str) -> list[int]:
+def seed_list(text: str) -> list[int]:
     """``0-4`` or ``0,2,5`` (or a mix) as seeds."""
     seeds: list[int] = []
     for part in text.split(","):
@@ -359,7 +359,7 @@ def _experiment(args: argparse.Namespace) -> int:
         kwargs["ray"] = ray
     if args.name == "learning-curves":
         try:
-            seeds = tuple(_seed_list(args.seeds or "0,1,2"))
+            seeds = tuple(seed_list(args.seeds or "0,1,2"))
         except argparse.ArgumentTypeError as error:
             raise ValueError(f"--seeds: {error}") from None
         kwargs.update(seeds=seeds, runs_dir=args.runs_dir,
@@ -691,7 +691,7 @@ def parser() -> argparse.ArgumentParser:
     train.add_argument("--algo", help="cacer, cacer-dper or ddpg (flocking; default cacer), d3qn (pathplan)")
     train.add_argument("--episodes", type=_positive, help="training episodes (default: the config's)")
     train.add_argument("--seed", type=_count, help="run seed (default 0)")
-    train.add_argument("--seeds", type=_seed_list, metavar="0-4|0,1,2",
+    train.add_argument("--seeds", type=seed_list, metavar="0-4|0,1,2",
                        help="a sweep: one run per seed, each in runs/ALGO-seedS (or RUN_DIR/ALGO-seedS)")
     train.add_argument("--num-envs", type=_positive, help="batched copies")
     train.add_argument("--run-dir", type=_directory, help="run directory (default runs/ALGO-seedS)")

@@ -1,8 +1,8 @@
-"""A light sweep of CACER-DPER's [design] replay knobs (``rl.flocking.DPERConfig``): short runs
-of one seed, each paired with the defaults' run of the same length on the same training
-scenarios (episodes end only at the time limit, so one seed flies the same scenarios in the
-same order whatever the learner does; beta anneals over the run's length, so the defaults are
-retrained at that length too).
+"""A light sweep of CACER-DPER's [design] replay knobs (``rl.flocking.DPERConfig``): runs of
+one or more seeds, each paired with the defaults' run of the same seed and length, so on the same
+training scenarios (episodes end only at the time limit, so one seed flies the same scenarios in
+the same order whatever the learner does; beta anneals over the run's length, so the defaults
+are retrained at that length too).
 
 Variants, one knob at a time from the defaults (alpha 0.6, beta0 0.4, memories of 50,000 and
 25,000): the priority exponent, which shapes both memories' sampling, at ``alpha0.3`` (nearer
@@ -10,12 +10,15 @@ uniform) and ``alpha1.0`` (fully proportional); ``beta1.0``, the full importance
 correction from the start; ``small``, memories of 20,000 (critic) and 5,000 (actor), small
 enough to wrap within a short run (the defaults' fill at about 420 and 700 episodes).
 
-Usage: python scripts/dper_sweep.py [--episodes 400] [--seed 0] [--only NAME,...]
-       [--runs-dir runs/dper-sweep] [--out out/dper-sweep] [--threads 1]
-Trains the variants missing in RUNS_DIR (``--only``: just those, e.g. to train two sets side
-by side), reuses finished ones, and when every variant is there prints a table and writes
-OUT/dper_sweep.json and OUT/dper_sweep.png. About 8 min per 400-episode run (448 episodes:
-whole batches of 64) on one thread here.
+Usage: python scripts/dper_sweep.py [--episodes 400] [--seeds 0] [--only NAME,...]
+       [--defaults DIR] [--runs-dir runs/dper-sweep] [--out out/dper-sweep] [--threads 1]
+Trains what is missing in RUNS_DIR/<episodes>ep-seed<N>/<variant> (``--only``: just those
+variants and the defaults, e.g. to train two sets side by side), reuses finished runs, and when
+all of them are there prints a table per seed and, with several seeds, the paired gaps to the
+defaults over seeds; writes OUT/dper_sweep.json and OUT/dper_sweep.png. ``--defaults DIR``
+takes the defaults' run of seed N from DIR/cacer-dper-seedN when it is finished with the same
+configuration (the layout of ``hut experiment learning-curves``). About 8 min per 400-episode
+run on one thread here.
 """
 
 from __future__ import annotations
@@ -28,7 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
+from hut_mj.cli import seed_list
 from hut_mj.evaluation.experiments import finished_run
+from hut_mj.evaluation.stats import confidence_half_width, paired_stats
 from hut_mj.outputs import save_figure, write_json
 from rl.flocking import DPERConfig
 from rl.train import train_flocking
@@ -44,11 +49,56 @@ def read_rows(run_dir: Path) -> dict[str, np.ndarray]:
     return {key: np.array([float(r[key]) for r in rows]) for key in rows[0]}
 
 
+def run_dir(runs: Path, defaults: Path | None, name: str, config: DPERConfig) -> Path:
+    """Where the run of ``name`` lives: the defaults' finished run under ``defaults`` if there is
+    one with this configuration, else its place in the sweep's own directory."""
+    if name == "default" and defaults is not None:
+        shared = defaults / f"cacer-dper-seed{config.seed}"
+        if finished_run(shared, config):
+            return shared
+    return runs / name
+
+
+def seed_table(rows: dict[str, dict[str, np.ndarray]], episodes: int) -> dict[str, dict]:
+    """Each variant of one seed against the defaults' run of the same seed."""
+    base = rows["default"]
+    table = {}
+    for name, r in rows.items():
+        gap = r["gave"] - base["gave"]
+        late = r["episode"] >= episodes / 2
+        table[name] = dict(episodes=r["episode"].tolist(), gave=r["gave"].tolist(),
+                           final_gave=float(r["gave"][-1]), final_gap=float(gap[-1]),
+                           gap_to_default_mean=float(gap.mean()),
+                           gap_to_default_second_half=float(gap[late].mean()),
+                           rows_ahead=int(np.sum(gap > 0)), rows=int(gap.size),
+                           positive_fraction_mean=float(r["positive_fraction"].mean()),
+                           is_weight_final=float(r["is_weight"][-1]),
+                           actor_kept_final=float(r["actor_kept_fraction"][-1]),
+                           wall_seconds=float(r["wall_seconds"][-1]))
+    return table
+
+
+def over_seeds(per_seed: dict[int, dict[str, dict]], names: list[str]) -> dict[str, dict]:
+    """Each variant's paired gaps to the defaults over the seeds (one difference per seed)."""
+    out = {}
+    for name in names:
+        runs = [per_seed[seed][name] for seed in per_seed]
+        final = np.array([r["final_gave"] for r in runs])
+        second = [r["gap_to_default_second_half"] for r in runs]
+        out[name] = dict(final_gave=float(final.mean()),
+                         final_gave_ci95=float(confidence_half_width(final[:, None])[0]),
+                         final_gap=paired_stats([r["final_gap"] for r in runs]),
+                         second_half_gap=paired_stats(second),
+                         seeds_ahead_second_half=int(np.sum(np.array(second) > 0)), seeds=len(runs))
+    return out
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--episodes", type=int, default=400)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seeds", type=seed_list, default="0", metavar="0-4|0,1,2")
     parser.add_argument("--only", default=",".join(VARIANTS))
+    parser.add_argument("--defaults", type=Path, default=None, metavar="DIR")
     parser.add_argument("--runs-dir", default="runs/dper-sweep")
     parser.add_argument("--out", default="out/dper-sweep")
     parser.add_argument("--threads", type=int, default=None)
@@ -60,59 +110,71 @@ def main(argv=None) -> int:
     if args.episodes < 200:
         parser.error(f"--episodes {args.episodes} is too short: the curve logs every 100 "
                      "episodes after a warm-up; use 200 or more")
+    if args.defaults is not None and not args.defaults.is_dir():
+        parser.error(f"--defaults {args.defaults} is not a directory; give the runs directory of "
+                     "hut experiment learning-curves (it holds cacer-dper-seedN), or leave it out")
+    names = ["default"] + [v for v in VARIANTS if v in only and v != "default"]
 
-    runs = Path(args.runs_dir) / f"{args.episodes}ep-seed{args.seed}"
-    configs = {name: replace(DPERConfig(seed=args.seed, episodes=args.episodes), **changes)
-               for name, changes in VARIANTS.items()}
-    for name in only:
-        if not finished_run(runs / name, configs[name]):
-            print(f"training {name} ({args.episodes} episodes, seed {args.seed})", flush=True)
-            train_flocking("cacer-dper", configs[name], runs / name, threads=args.threads)
-    missing = [name for name in VARIANTS if not finished_run(runs / name, configs[name])]
+    dirs, missing = {}, []
+    for seed in args.seeds:
+        runs = Path(args.runs_dir) / f"{args.episodes}ep-seed{seed}"
+        configs = {name: replace(DPERConfig(seed=seed, episodes=args.episodes), **VARIANTS[name]) for name in names}
+        dirs[seed] = {name: run_dir(runs, args.defaults, name, configs[name]) for name in names}
+        for name in names:
+            if not finished_run(dirs[seed][name], configs[name]):
+                print(f"training {name} ({args.episodes} episodes, seed {seed})", flush=True)
+                train_flocking("cacer-dper", configs[name], dirs[seed][name], threads=args.threads)
+            if not finished_run(dirs[seed][name], configs[name]):
+                missing.append(f"{name} of seed {seed}")
     if missing:
-        print(f"not all variants are trained yet ({', '.join(missing)} missing); "
-              "no table written")
-        return 0
+        print(f"not all runs are finished ({', '.join(missing)}); no table written")
+        return 1
 
-    rows = {name: read_rows(runs / name) for name in VARIANTS}
-    base = rows["default"]
-    table = {}
-    for name, r in rows.items():
-        gap = r["gave"] - base["gave"]
-        late = r["episode"] >= args.episodes / 2
-        table[name] = dict(changes=VARIANTS[name], episodes=r["episode"].tolist(),
-                           gave=r["gave"].tolist(), final_gave=float(r["gave"][-1]),
-                           gap_to_default_mean=float(gap.mean()),
-                           gap_to_default_second_half=float(gap[late].mean()),
-                           rows_ahead=int(np.sum(gap > 0)), rows=int(gap.size),
-                           positive_fraction_mean=float(r["positive_fraction"].mean()),
-                           is_weight_final=float(r["is_weight"][-1]),
-                           actor_kept_final=float(r["actor_kept_fraction"][-1]),
-                           wall_seconds=float(r["wall_seconds"][-1]))
-    result = dict(seed=args.seed, episodes=args.episodes, variants=table)
+    per_seed = {seed: seed_table({name: read_rows(dirs[seed][name]) for name in names}, args.episodes)
+                for seed in args.seeds}
+    result = dict(seeds=list(args.seeds), episodes=args.episodes,
+                  changes={name: VARIANTS[name] for name in names},
+                  runs={seed: {name: str(d) for name, d in dirs[seed].items()} for seed in args.seeds},
+                  per_seed=per_seed,
+                  over_seeds=over_seeds(per_seed, names) if len(args.seeds) > 1 else None)
     out = Path(args.out)
     write_json(out / "dper_sweep.json", result)
     _plot(result, out / "dper_sweep.png")
-    print(f"{'variant':10} {'final GAve':>11} {'gap to default':>15} {'2nd half':>9} "
-          f"{'rows ahead':>11} {'positive d':>11} {'IS weight':>10}")
-    for name, t in table.items():
-        print(f"{name:10} {t['final_gave']:11.3f} {t['gap_to_default_mean']:+15.3f} "
-              f"{t['gap_to_default_second_half']:+9.3f} {t['rows_ahead']:>5} / {t['rows']:<3} "
-              f"{t['positive_fraction_mean']:11.3f} {t['is_weight_final']:10.3f}")
+    for seed, table in per_seed.items():
+        print(f"seed {seed}\n{'variant':10} {'final GAve':>11} {'gap to default':>15} {'2nd half':>9} "
+              f"{'rows ahead':>11} {'positive d':>11} {'IS weight':>10}")
+        for name, t in table.items():
+            print(f"{name:10} {t['final_gave']:11.3f} {t['gap_to_default_mean']:+15.3f} "
+                  f"{t['gap_to_default_second_half']:+9.3f} {t['rows_ahead']:>5} / {t['rows']:<3} "
+                  f"{t['positive_fraction_mean']:11.3f} {t['is_weight_final']:10.3f}")
+    if result["over_seeds"]:
+        print(f"over seeds {', '.join(map(str, args.seeds))}: paired gap to the defaults, mean +- se")
+        for name, o in result["over_seeds"].items():
+            if name != "default":
+                print(f"{name:10} final GAve {o['final_gave']:.3f} +- {o['final_gave_ci95']:.3f} (95 %), "
+                      f"final gap {o['final_gap']['mean']:+.3f} +- {o['final_gap']['se']:.3f}, second half "
+                      f"{o['second_half_gap']['mean']:+.3f} +- {o['second_half_gap']['se']:.3f} "
+                      f"({o['seeds_ahead_second_half']} / {o['seeds']} seeds ahead)")
     return 0
 
 
 def _plot(result: dict, path: Path) -> None:
+    """GAve against episodes: one colour per variant, one line per seed."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.4, 4))
-    for name, t in result["variants"].items():
-        ax.plot(t["episodes"], t["gave"], marker="o", ms=3, label=name)
+    colours = {name: f"C{k}" for k, name in enumerate(VARIANTS)}
+    for k, (seed, table) in enumerate(result["per_seed"].items()):
+        for name, t in table.items():
+            ax.plot(t["episodes"], t["gave"], marker="o", ms=3, color=colours[name], alpha=0.85,
+                    label=name if k == 0 else None)
+    seeds = ", ".join(map(str, result["seeds"]))
     ax.set(xlabel="training episodes", ylabel="GAve (last 100 episodes)",
-           title=f"CACER-DPER replay knobs, seed {result['seed']}, {result['episodes']} episodes")
+           title=f"CACER-DPER replay knobs, seed{'s' if len(result['seeds']) > 1 else ''} {seeds}, "
+                 f"{result['episodes']} episodes")
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()

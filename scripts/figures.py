@@ -680,23 +680,60 @@ register(Figure("dper-followers", ["hut", "compare", "followers", "--followers",
                 "followers.json", {"table": followers_paired}, [("followers.png", "dper_followers.png")]))
 
 
+def _changes(changes: dict) -> str:
+    return ", ".join(f"{k} {x}" for k, x in changes.items()) or "alpha 0.6, beta0 0.4 (defaults)"
+
+
 def dper_sweep(data: dict) -> str:
+    """The sweep of one seed: each variant's curve against the defaults'."""
     r = data["result"]
+    (seed, variants), = r["per_seed"].items()
     rows = []
-    for name, v in sorted(r["variants"].items(), key=lambda item: item[0] != "default"):
-        changes = ", ".join(f"{k} {x}" for k, x in v["changes"].items()) or "alpha 0.6, beta0 0.4 (defaults)"
-        rows.append([name, changes, f"{v['final_gave']:.2f}", f"{v['gap_to_default_mean']:+.3f}",
+    for name, v in sorted(variants.items(), key=lambda item: item[0] != "default"):
+        rows.append([name, _changes(r["changes"][name]), f"{v['final_gave']:.2f}", f"{v['gap_to_default_mean']:+.3f}",
                      f"{v['gap_to_default_second_half']:+.3f}", f"{v['rows_ahead']} / {v['rows']}",
                      f"{v['positive_fraction_mean']:.3f}", f"{v['is_weight_final']:.3f}"])
-    trained = next(iter(r["variants"].values()))["episodes"][-1]
-    return (f"Seed {r['seed']}, {thousands(trained)} episodes each ({r['episodes']} asked for, in whole batches of "
+    trained = variants["default"]["episodes"][-1]
+    return (f"Seed {seed}, {thousands(trained)} episodes each ({r['episodes']} asked for, in whole batches of "
             f"64; `python scripts/dper_sweep.py`):\n\n"
             + table(["variant", "replay knobs", "final GAve", "gap to default, all rows", "second half",
                      "rows ahead", "share of d > 0", "final IS weight"], rows) + "\n")
 
 
+def dper_seeds(data: dict) -> str:
+    """A variant against the defaults over several seeds: per seed, then the paired gaps."""
+    r = data["result"]
+    names = sorted(r["changes"], key=lambda name: name != "default")
+    rows = []
+    for seed, variants in r["per_seed"].items():
+        rows.append([seed, *(f"{variants[n]['final_gave']:.2f}" for n in names),
+                     *(f"{variants[n]['final_gap']:+.3f} / {variants[n]['gap_to_default_second_half']:+.3f}"
+                       for n in names if n != "default")])
+    over = r["over_seeds"]
+    rows.append(["mean (95 %)", *(pm(over[n]["final_gave"], over[n]["final_gave_ci95"], 2) for n in names),
+                 *(f"{signed(over[n]['final_gap']['mean'], over[n]['final_gap']['se'], 3)} / "
+                   f"{signed(over[n]['second_half_gap']['mean'], over[n]['second_half_gap']['se'], 3)}"
+                   for n in names if n != "default")])
+    trained = r["per_seed"][str(r["seeds"][0])]["default"]["episodes"][-1]
+    others = [n for n in names if n != "default"]
+    return (f"Seeds {', '.join(map(str, r['seeds']))}, {thousands(trained)} episodes each ({r['episodes']} asked "
+            f"for); {'; '.join(n + ': ' + _changes(r['changes'][n]) for n in others)}. Final GAve, and the paired "
+            "gap to the defaults' run of the same seed at the end and over the second half of training (the "
+            "last row: mean +- standard error over seeds):\n\n"
+            + table(["seed", *(f"final GAve, {n}" for n in names),
+                     *(f"{n} - default, final / second half" for n in others)], rows)
+            + "\n\n" + "; ".join(f"{n} is ahead over the second half on {over[n]['seeds_ahead_second_half']} of "
+                                  f"{over[n]['seeds']} seeds" for n in others) + ".\n")
+
+
 register(Figure("dper-sweep", ["{python}", "scripts/dper_sweep.py", "--out", "{out}", "--runs-dir", "{out}/runs"],
                 "dper_sweep.json", {"table": dper_sweep}, [("dper_sweep.png", "dper_sweep.png")]))
+register(Figure("dper-alpha", ["{python}", "scripts/dper_sweep.py", "--episodes", "800", "--seeds", "1-4",
+                                "--only", "alpha0.3", "--defaults", "runs", "--out", "{out}", "--runs-dir",
+                                "{out}/runs"],
+                "dper_sweep.json", {"table": dper_seeds}, [("dper_sweep.png", "dper_alpha.png")]))
+
+
 def autopilot_agreement(data: dict) -> str:
     r = data["result"]
     groups = [("position_m", "position (m)"), ("angles_rad", "angles (rad)"),

@@ -45,6 +45,7 @@ import time
 import numpy as np
 
 from hut_mj import situation
+from hut_mj.cli import seed_list
 from hut_mj.mission import steer
 from hut_mj.suite import flocking
 from hut_mj.suite.batched import BatchedEnv
@@ -302,22 +303,15 @@ def ring_summary(ring: list[tuple], phase: str | None = None) -> dict:
                 inside=float(np.mean(outside == 0.0)) if outside.size else float("nan"))
 
 
-def _seeds(text: str) -> list[int]:
-    if "-" in text:
-        lo, hi = text.split("-")
-        return list(range(int(lo), int(hi) + 1))
-    return [int(s) for s in text.split(",")]
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", default="0-19", help="mission seeds, 'a-b' or 'a,b,c'")
+    parser.add_argument("--seeds", type=seed_list, default="0-19", help="mission seeds, 'a-b' or 'a,b,c'")
     parser.add_argument("--routers", default="astar,d3qn,straight")
     parser.add_argument("--followers", default="cacer,ddpg,mpc,greedy,imitation")
     parser.add_argument("--study", action="store_true", help="add the D3QN / A* variants")
     parser.add_argument("--json", help="write every summary (and the per-leg records) here")
     args = parser.parse_args(argv)
-    seeds = _seeds(args.seeds)
+    seeds = args.seeds
     routers = [r for r in args.routers.split(",") if r]
     if args.study:
         routers += [r for r in STUDY if r not in routers]

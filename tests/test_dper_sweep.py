@@ -1,0 +1,83 @@
+"""scripts/dper_sweep.py without training: each variant paired with the defaults' run of the same
+seed, the gaps over seeds, where the defaults' run is taken from, and bad arguments refused."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rl.flocking import DPERConfig
+from rl.runs import config_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _load(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+sweep = _load("dper_sweep")
+
+
+def _rows(gave):
+    n = len(gave)
+    return {"episode": np.arange(1, n + 1) * 100.0, "gave": np.array(gave, float),
+            "positive_fraction": np.full(n, 0.1), "is_weight": np.full(n, 0.5),
+            "actor_kept_fraction": np.full(n, 0.9), "wall_seconds": np.arange(1, n + 1) * 60.0}
+
+
+def test_a_variant_is_paired_with_the_defaults_run_of_its_own_seed():
+    table = sweep.seed_table({"default": _rows([-5, -3, -2, -1]), "alpha0.3": _rows([-4, -3, -1, -0.5])}, 400)
+    a = table["alpha0.3"]
+    assert a["final_gave"] == -0.5 and a["final_gap"] == 0.5
+    assert a["gap_to_default_mean"] == pytest.approx((1 + 0 + 1 + 0.5) / 4)
+    assert a["gap_to_default_second_half"] == pytest.approx((0 + 1 + 0.5) / 3)  # episodes 200, 300, 400
+    assert (a["rows_ahead"], a["rows"]) == (3, 4)
+    assert table["default"]["final_gap"] == 0.0
+
+
+def test_the_gaps_over_seeds_are_the_mean_and_standard_error_of_one_difference_per_seed():
+    per_seed = {seed: sweep.seed_table({"default": _rows([-4, -3, -2]), "alpha0.3": _rows([-4, -3, -2 + gap])}, 500)
+                for seed, gap in [(1, 0.3), (2, -0.1), (3, 0.4)]}
+    over = sweep.over_seeds(per_seed, ["default", "alpha0.3"])["alpha0.3"]
+    gaps = np.array([0.3, -0.1, 0.4])
+    assert over["final_gap"]["mean"] == pytest.approx(gaps.mean())
+    assert over["final_gap"]["se"] == pytest.approx(gaps.std(ddof=1) / np.sqrt(3))
+    assert over["second_half_gap"]["mean"] == pytest.approx(gaps.mean())  # the second half: episode 300 only
+    assert (over["seeds_ahead_second_half"], over["seeds"]) == (2, 3)
+    assert over["final_gave"] == pytest.approx((-2 + gaps).mean())
+
+
+def test_the_defaults_run_is_taken_from_the_learning_curves_only_when_it_is_the_same_run(tmp_path):
+    config = DPERConfig(seed=3, episodes=800)
+    shared = tmp_path / "curves" / "cacer-dper-seed3"
+    shared.mkdir(parents=True)
+    (shared / "policy.pt").write_bytes(b"x")
+    (shared / "config.json").write_text(json.dumps({"algo": "cacer-dper", "config": config_dict(config)}))
+    own = tmp_path / "sweep"
+    assert sweep.run_dir(own, tmp_path / "curves", "default", config) == shared
+    assert sweep.run_dir(own, tmp_path / "curves", "default", replace(config, episodes=400)) == own / "default"
+    assert sweep.run_dir(own, None, "default", config) == own / "default"
+    assert sweep.run_dir(own, tmp_path / "curves", "alpha0.3", replace(config, alpha=0.3)) == own / "alpha0.3"
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--only", "alpha0.5"], "unknown variants alpha0.5"),
+    (["--episodes", "100"], "too short"),
+    (["--seeds", "2-1"], "not a list of seeds"),
+    (["--defaults", "/no/such/dir"], "is not a directory"),
+])
+def test_bad_arguments_are_refused_before_any_training(argv, message, capsys):
+    with pytest.raises(SystemExit):
+        sweep.main(argv)
+    assert message in capsys.readouterr().err
