@@ -17,8 +17,9 @@ variants and the defaults, e.g. to train two sets side by side), reuses finished
 all of them are there prints a table per seed and, with several seeds, the paired gaps to the
 defaults over seeds; writes OUT/dper_sweep.json and OUT/dper_sweep.png. ``--defaults DIR``
 takes the defaults' run of seed N from DIR/cacer-dper-seedN when it is finished with the same
-configuration (the layout of ``hut experiment learning-curves``). About 8 min per 400-episode
-run on one thread here.
+configuration (the layout of ``hut experiment learning-curves``); when DIR also holds CACER's
+finished run of every seed (cacer-seedN), each variant's gap to CACER of the same seed is given
+too (read, never trained). About 8 min per 400-episode run on one thread here.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from hut_mj.cli import seed_list
 from hut_mj.evaluation.experiments import finished_run
 from hut_mj.evaluation.stats import confidence_half_width, paired_stats
 from hut_mj.outputs import save_figure, write_json
-from rl.flocking import DPERConfig
+from rl.flocking import DPERConfig, FlockingConfig, flocking_config
 from rl.train import train_flocking
 
 VARIANTS = {"default": {}, "alpha0.3": {"alpha": 0.3}, "alpha1.0": {"alpha": 1.0},
@@ -59,11 +60,17 @@ def run_dir(runs: Path, defaults: Path | None, name: str, config: DPERConfig) ->
     return runs / name
 
 
-def seed_table(rows: dict[str, dict[str, np.ndarray]], episodes: int) -> dict[str, dict]:
-    """Each variant of one seed against the defaults' run of the same seed."""
+def seed_table(rows: dict[str, dict[str, np.ndarray]], episodes: int,
+               cacer: dict[str, np.ndarray] | None = None) -> dict[str, dict]:
+    """Each variant of one seed against the defaults' run of the same seed (and against CACER's
+    run of that seed, when given: it flies the same scenarios too)."""
     base = rows["default"]
     table = {}
     for name, r in rows.items():
+        if not np.array_equal(r["episode"], base["episode"]) or (
+                cacer is not None and not np.array_equal(r["episode"], cacer["episode"])):
+            raise ValueError(f"the runs of {name} and its reference logged different episodes; train them "
+                             "with the same episodes and log_every")
         gap = r["gave"] - base["gave"]
         late = r["episode"] >= episodes / 2
         table[name] = dict(episodes=r["episode"].tolist(), gave=r["gave"].tolist(),
@@ -75,6 +82,10 @@ def seed_table(rows: dict[str, dict[str, np.ndarray]], episodes: int) -> dict[st
                            is_weight_final=float(r["is_weight"][-1]),
                            actor_kept_final=float(r["actor_kept_fraction"][-1]),
                            wall_seconds=float(r["wall_seconds"][-1]))
+        if cacer is not None:
+            to_cacer = r["gave"] - cacer["gave"]
+            table[name].update(gap_to_cacer_final=float(to_cacer[-1]),
+                               gap_to_cacer_second_half=float(to_cacer[late].mean()))
     return table
 
 
@@ -90,7 +101,20 @@ def over_seeds(per_seed: dict[int, dict[str, dict]], names: list[str]) -> dict[s
                          final_gap=paired_stats([r["final_gap"] for r in runs]),
                          second_half_gap=paired_stats(second),
                          seeds_ahead_second_half=int(np.sum(np.array(second) > 0)), seeds=len(runs))
+        if all("gap_to_cacer_final" in r for r in runs):
+            out[name].update(cacer_final_gap=paired_stats([r["gap_to_cacer_final"] for r in runs]),
+                             cacer_second_half_gap=paired_stats([r["gap_to_cacer_second_half"] for r in runs]))
     return out
+
+
+def cacer_run(defaults: Path | None, seed: int, episodes: int) -> Path | None:
+    """CACER's finished run of ``seed`` and ``episodes`` under ``defaults`` (the learning
+    curves' layout), or None: the sweep reads it, it never trains it."""
+    if defaults is None:
+        return None
+    config = flocking_config("cacer", FlockingConfig(seed=seed, episodes=episodes))
+    path = defaults / f"cacer-seed{seed}"
+    return path if finished_run(path, config) else None
 
 
 def main(argv=None) -> int:
@@ -130,11 +154,16 @@ def main(argv=None) -> int:
         print(f"not all runs are finished ({', '.join(missing)}); no table written")
         return 1
 
-    per_seed = {seed: seed_table({name: read_rows(dirs[seed][name]) for name in names}, args.episodes)
+    cacer = {seed: cacer_run(args.defaults, seed, args.episodes) for seed in args.seeds}
+    if not all(cacer.values()):  # CACER is a reference for every seed or for none
+        cacer = {seed: None for seed in args.seeds}
+    per_seed = {seed: seed_table({name: read_rows(dirs[seed][name]) for name in names}, args.episodes,
+                                 read_rows(cacer[seed]) if cacer[seed] else None)
                 for seed in args.seeds}
     result = dict(seeds=list(args.seeds), episodes=args.episodes,
                   changes={name: VARIANTS[name] for name in names},
                   runs={seed: {name: str(d) for name, d in dirs[seed].items()} for seed in args.seeds},
+                  cacer_runs={seed: str(c) for seed, c in cacer.items() if c},
                   per_seed=per_seed,
                   over_seeds=over_seeds(per_seed, names) if len(args.seeds) > 1 else None)
     out = Path(args.out)
@@ -155,6 +184,11 @@ def main(argv=None) -> int:
                       f"final gap {o['final_gap']['mean']:+.3f} +- {o['final_gap']['se']:.3f}, second half "
                       f"{o['second_half_gap']['mean']:+.3f} +- {o['second_half_gap']['se']:.3f} "
                       f"({o['seeds_ahead_second_half']} / {o['seeds']} seeds ahead)")
+        for name, o in result["over_seeds"].items():
+            if "cacer_final_gap" in o:
+                print(f"{name:10} - CACER of the same seed: final {o['cacer_final_gap']['mean']:+.3f} +- "
+                      f"{o['cacer_final_gap']['se']:.3f}, second half {o['cacer_second_half_gap']['mean']:+.3f} "
+                      f"+- {o['cacer_second_half_gap']['se']:.3f}")
     return 0
 
 

@@ -22,8 +22,9 @@ the code gives: ``tests/test_figures.py`` checks that every block is what its JS
 Learning curves (``hut experiment learning-curves``) train 6 networks from scratch, hours on
 this machine; they are registered like the rest, so ``python scripts/figures.py
 learning-curves`` regenerates them. ``learning-curves-dper`` trains its 15 runs into ``runs/``
-(or reuses those there: about 3 core-hours here), and ``dper-followers`` flies three of them,
-so it runs after it.
+(or reuses those there: about 3 core-hours here); ``dper-followers`` flies three of them, and
+``dper-alpha`` pairs its runs with their CACER and CACER-DPER runs (reusing the latter as its
+defaults), so both run after it.
 """
 
 from __future__ import annotations
@@ -710,7 +711,7 @@ def dper_seeds(data: dict) -> str:
                      *(f"{variants[n]['final_gap']:+.3f} / {variants[n]['gap_to_default_second_half']:+.3f}"
                        for n in names if n != "default")])
     over = r["over_seeds"]
-    rows.append(["mean (95 %)", *(pm(over[n]["final_gave"], over[n]["final_gave_ci95"], 2) for n in names),
+    rows.append(["over seeds", *(pm(over[n]["final_gave"], over[n]["final_gave_ci95"], 2) for n in names),
                  *(f"{signed(over[n]['final_gap']['mean'], over[n]['final_gap']['se'], 3)} / "
                    f"{signed(over[n]['second_half_gap']['mean'], over[n]['second_half_gap']['se'], 3)}"
                    for n in names if n != "default")])
@@ -719,11 +720,21 @@ def dper_seeds(data: dict) -> str:
     return (f"Seeds {', '.join(map(str, r['seeds']))}, {thousands(trained)} episodes each ({r['episodes']} asked "
             f"for); {'; '.join(n + ': ' + _changes(r['changes'][n]) for n in others)}. Final GAve, and the paired "
             "gap to the defaults' run of the same seed at the end and over the second half of training (the "
-            "last row: mean +- standard error over seeds):\n\n"
+            "last row: the final GAve's mean +- 95 % half-width, the gaps' mean +- standard error over seeds):\n\n"
             + table(["seed", *(f"final GAve, {n}" for n in names),
                      *(f"{n} - default, final / second half" for n in others)], rows)
             + "\n\n" + "; ".join(f"{n} is ahead over the second half on {over[n]['seeds_ahead_second_half']} of "
-                                  f"{over[n]['seeds']} seeds" for n in others) + ".\n")
+                                  f"{over[n]['seeds']} seeds" for n in others) + ".\n" + _dper_to_cacer(over, names))
+
+
+def _dper_to_cacer(over: dict, names: list[str]) -> str:
+    if not all("cacer_final_gap" in over[n] for n in names):
+        return ""
+    rows = [[n, signed(over[n]["cacer_final_gap"]["mean"], over[n]["cacer_final_gap"]["se"], 3),
+             signed(over[n]["cacer_second_half_gap"]["mean"], over[n]["cacer_second_half_gap"]["se"], 3)]
+            for n in names]
+    return ("\nEach against CACER's run of the same seed (the learning curves' runs), mean +- standard error over "
+            "seeds:\n\n" + table(["CACER-DPER", "- CACER, final", "- CACER, second half"], rows) + "\n")
 
 
 register(Figure("dper-sweep", ["{python}", "scripts/dper_sweep.py", "--out", "{out}", "--runs-dir", "{out}/runs"],

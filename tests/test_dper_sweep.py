@@ -81,3 +81,16 @@ def test_bad_arguments_are_refused_before_any_training(argv, message, capsys):
     with pytest.raises(SystemExit):
         sweep.main(argv)
     assert message in capsys.readouterr().err
+
+
+def test_with_cacer_of_the_same_seed_each_variant_gets_its_gap_to_cacer_too(tmp_path):
+    rows = {"default": _rows([-5, -3, -2, -1]), "alpha0.3": _rows([-4, -3, -1, -0.5])}
+    table = sweep.seed_table(rows, 400, cacer=_rows([-3, -2, -1, -0.25]))
+    assert table["alpha0.3"]["gap_to_cacer_final"] == pytest.approx(-0.25)
+    assert table["default"]["gap_to_cacer_second_half"] == pytest.approx((-1 - 1 - 0.75) / 3)
+    over = sweep.over_seeds({1: table, 2: table}, ["default", "alpha0.3"])
+    assert over["alpha0.3"]["cacer_final_gap"] == {"mean": pytest.approx(-0.25), "se": 0.0, "n": 2}
+    with pytest.raises(ValueError, match="logged different episodes"):
+        sweep.seed_table(rows, 400, cacer=_rows([-3, -2, -1]))
+    assert sweep.cacer_run(None, 1, 800) is None
+    assert sweep.cacer_run(tmp_path, 1, 800) is None  # not trained there: read, never trained
