@@ -11,15 +11,16 @@ correction from the start; ``small``, memories of 20,000 (critic) and 5,000 (act
 enough to wrap within a short run (the defaults' fill at about 420 and 700 episodes).
 
 Usage: python scripts/dper_sweep.py [--episodes 400] [--seeds 0] [--only NAME,...]
-       [--defaults DIR] [--runs-dir runs/dper-sweep] [--out out/dper-sweep] [--threads 1]
+       [--curves-dir DIR] [--runs-dir runs/dper-sweep] [--out out/dper-sweep] [--threads 1]
 Trains what is missing in RUNS_DIR/<episodes>ep-seed<N>/<variant> (``--only``: just those
-variants and the defaults, e.g. to train two sets side by side), reuses finished runs, and when
-all of them are there prints a table per seed and, with several seeds, the paired gaps to the
-defaults over seeds; writes OUT/dper_sweep.json and OUT/dper_sweep.png. ``--defaults DIR``
-takes the defaults' run of seed N from DIR/cacer-dper-seedN when it is finished with the same
-configuration (the layout of ``hut experiment learning-curves``); when DIR also holds CACER's
-finished run of every seed (cacer-seedN), each variant's gap to CACER of the same seed is given
-too (read, never trained). About 8 min per 400-episode run on one thread here.
+variants and the defaults, e.g. to train two sets side by side), reuses finished runs, and
+prints a table per seed and, with several seeds, the paired gaps to the defaults over seeds;
+writes OUT/dper_sweep.json and OUT/dper_sweep.png. ``--curves-dir DIR`` shares the runs of
+``hut experiment learning-curves`` (its ``--runs-dir``): the defaults' run of seed N is
+DIR/cacer-dper-seedN, and CACER's run of the seed, DIR/cacer-seedN, is the second reference
+(each variant's paired gap to CACER); both are trained there when missing, with the
+configuration learning-curves trains, so each command reuses the other's runs. About 8 min per
+400-episode run on one thread here.
 """
 
 from __future__ import annotations
@@ -50,13 +51,11 @@ def read_rows(run_dir: Path) -> dict[str, np.ndarray]:
     return {key: np.array([float(r[key]) for r in rows]) for key in rows[0]}
 
 
-def run_dir(runs: Path, defaults: Path | None, name: str, config: DPERConfig) -> Path:
-    """Where the run of ``name`` lives: the defaults' finished run under ``defaults`` if there is
-    one with this configuration, else its place in the sweep's own directory."""
-    if name == "default" and defaults is not None:
-        shared = defaults / f"cacer-dper-seed{config.seed}"
-        if finished_run(shared, config):
-            return shared
+def run_dir(runs: Path, curves: Path | None, name: str, seed: int) -> Path:
+    """Where the run of ``name`` and ``seed`` lives: the learning curves' CACER-DPER run of the
+    seed for the defaults when ``curves`` is given, else its place in the sweep's directory."""
+    if name == "default" and curves is not None:
+        return curves / f"cacer-dper-seed{seed}"
     return runs / name
 
 
@@ -107,14 +106,9 @@ def over_seeds(per_seed: dict[int, dict[str, dict]], names: list[str]) -> dict[s
     return out
 
 
-def cacer_run(defaults: Path | None, seed: int, episodes: int) -> Path | None:
-    """CACER's finished run of ``seed`` and ``episodes`` under ``defaults`` (the learning
-    curves' layout), or None: the sweep reads it, it never trains it."""
-    if defaults is None:
-        return None
-    config = flocking_config("cacer", FlockingConfig(seed=seed, episodes=episodes))
-    path = defaults / f"cacer-seed{seed}"
-    return path if finished_run(path, config) else None
+def cacer_config(seed: int, episodes: int) -> FlockingConfig:
+    """CACER's configuration in the learning curves (the defaults, one seed, ``episodes``)."""
+    return flocking_config("cacer", FlockingConfig(seed=seed, episodes=episodes))
 
 
 def main(argv=None) -> int:
@@ -122,7 +116,7 @@ def main(argv=None) -> int:
     parser.add_argument("--episodes", type=int, default=400)
     parser.add_argument("--seeds", type=seed_list, default="0", metavar="0-4|0,1,2")
     parser.add_argument("--only", default=",".join(VARIANTS))
-    parser.add_argument("--defaults", type=Path, default=None, metavar="DIR")
+    parser.add_argument("--curves-dir", type=Path, default=None, metavar="DIR")
     parser.add_argument("--runs-dir", default="runs/dper-sweep")
     parser.add_argument("--out", default="out/dper-sweep")
     parser.add_argument("--threads", type=int, default=None)
@@ -134,36 +128,33 @@ def main(argv=None) -> int:
     if args.episodes < 200:
         parser.error(f"--episodes {args.episodes} is too short: the curve logs every 100 "
                      "episodes after a warm-up; use 200 or more")
-    if args.defaults is not None and not args.defaults.is_dir():
-        parser.error(f"--defaults {args.defaults} is not a directory; give the runs directory of "
-                     "hut experiment learning-curves (it holds cacer-dper-seedN), or leave it out")
+    if args.curves_dir is not None and args.curves_dir.exists() and not args.curves_dir.is_dir():
+        parser.error(f"--curves-dir {args.curves_dir} is a file; give the runs directory of "
+                     "hut experiment learning-curves (where its cacer-dper-seedN runs are), or leave it out")
     names = ["default"] + [v for v in VARIANTS if v in only and v != "default"]
 
-    dirs, missing = {}, []
+    dirs, cacer = {}, {}
     for seed in args.seeds:
         runs = Path(args.runs_dir) / f"{args.episodes}ep-seed{seed}"
         configs = {name: replace(DPERConfig(seed=seed, episodes=args.episodes), **VARIANTS[name]) for name in names}
-        dirs[seed] = {name: run_dir(runs, args.defaults, name, configs[name]) for name in names}
+        dirs[seed] = {name: run_dir(runs, args.curves_dir, name, seed) for name in names}
         for name in names:
             if not finished_run(dirs[seed][name], configs[name]):
                 print(f"training {name} ({args.episodes} episodes, seed {seed})", flush=True)
                 train_flocking("cacer-dper", configs[name], dirs[seed][name], threads=args.threads)
-            if not finished_run(dirs[seed][name], configs[name]):
-                missing.append(f"{name} of seed {seed}")
-    if missing:
-        print(f"not all runs are finished ({', '.join(missing)}); no table written")
-        return 1
+        if args.curves_dir is not None:
+            cacer[seed] = args.curves_dir / f"cacer-seed{seed}"
+            if not finished_run(cacer[seed], cacer_config(seed, args.episodes)):
+                print(f"training the reference CACER ({args.episodes} episodes, seed {seed})", flush=True)
+                train_flocking("cacer", cacer_config(seed, args.episodes), cacer[seed], threads=args.threads)
 
-    cacer = {seed: cacer_run(args.defaults, seed, args.episodes) for seed in args.seeds}
-    if not all(cacer.values()):  # CACER is a reference for every seed or for none
-        cacer = {seed: None for seed in args.seeds}
     per_seed = {seed: seed_table({name: read_rows(dirs[seed][name]) for name in names}, args.episodes,
-                                 read_rows(cacer[seed]) if cacer[seed] else None)
+                                 read_rows(cacer[seed]) if cacer else None)
                 for seed in args.seeds}
     result = dict(seeds=list(args.seeds), episodes=args.episodes,
                   changes={name: VARIANTS[name] for name in names},
                   runs={seed: {name: str(d) for name, d in dirs[seed].items()} for seed in args.seeds},
-                  cacer_runs={seed: str(c) for seed, c in cacer.items() if c},
+                  cacer_runs={seed: str(c) for seed, c in cacer.items()},
                   per_seed=per_seed,
                   over_seeds=over_seeds(per_seed, names) if len(args.seeds) > 1 else None)
     out = Path(args.out)

@@ -23,8 +23,8 @@ Learning curves (``hut experiment learning-curves``) train 6 networks from scrat
 this machine; they are registered like the rest, so ``python scripts/figures.py
 learning-curves`` regenerates them. ``learning-curves-dper`` trains its 15 runs into ``runs/``
 (or reuses those there: about 3 core-hours here); ``dper-followers`` flies three of them, and
-``dper-alpha`` pairs its runs with their CACER and CACER-DPER runs (reusing the latter as its
-defaults), so both run after it.
+``dper-alpha`` pairs its runs with the CACER and CACER-DPER runs of the same seeds there (it
+trains, in the same layout, those of the seeds the curves lack), so both run after it.
 """
 
 from __future__ import annotations
@@ -739,8 +739,8 @@ def _dper_to_cacer(over: dict, names: list[str]) -> str:
 
 register(Figure("dper-sweep", ["{python}", "scripts/dper_sweep.py", "--out", "{out}", "--runs-dir", "{out}/runs"],
                 "dper_sweep.json", {"table": dper_sweep}, [("dper_sweep.png", "dper_sweep.png")]))
-register(Figure("dper-alpha", ["{python}", "scripts/dper_sweep.py", "--episodes", "800", "--seeds", "1-4",
-                                "--only", "alpha0.3", "--defaults", "runs", "--out", "{out}", "--runs-dir",
+register(Figure("dper-alpha", ["{python}", "scripts/dper_sweep.py", "--episodes", "800", "--seeds", "1-6",
+                                "--only", "alpha0.3", "--curves-dir", "runs", "--out", "{out}", "--runs-dir",
                                 "{out}/runs"],
                 "dper_sweep.json", {"table": dper_seeds}, [("dper_sweep.png", "dper_alpha.png")]))
 

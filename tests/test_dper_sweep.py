@@ -4,7 +4,6 @@ seed, the gaps over seeds, where the defaults' run is taken from, and bad argume
 from __future__ import annotations
 
 import importlib.util
-import json
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -58,24 +57,26 @@ def test_the_gaps_over_seeds_are_the_mean_and_standard_error_of_one_difference_p
     assert over["final_gave"] == pytest.approx((-2 + gaps).mean())
 
 
-def test_the_defaults_run_is_taken_from_the_learning_curves_only_when_it_is_the_same_run(tmp_path):
-    config = DPERConfig(seed=3, episodes=800)
-    shared = tmp_path / "curves" / "cacer-dper-seed3"
-    shared.mkdir(parents=True)
-    (shared / "policy.pt").write_bytes(b"x")
-    (shared / "config.json").write_text(json.dumps({"algo": "cacer-dper", "config": config_dict(config)}))
-    own = tmp_path / "sweep"
-    assert sweep.run_dir(own, tmp_path / "curves", "default", config) == shared
-    assert sweep.run_dir(own, tmp_path / "curves", "default", replace(config, episodes=400)) == own / "default"
-    assert sweep.run_dir(own, None, "default", config) == own / "default"
-    assert sweep.run_dir(own, tmp_path / "curves", "alpha0.3", replace(config, alpha=0.3)) == own / "alpha0.3"
+def test_with_the_learning_curves_runs_the_defaults_are_their_cacer_dper_run_and_trained_alike(tmp_path):
+    curves, own = tmp_path / "curves", tmp_path / "sweep"
+    assert sweep.run_dir(own, curves, "default", 3) == curves / "cacer-dper-seed3"
+    assert sweep.run_dir(own, None, "default", 3) == own / "default"
+    assert sweep.run_dir(own, curves, "alpha0.3", 3) == own / "alpha0.3"
+    # the configurations learning-curves trains, so that either command reuses the other's runs
+    from hut_mj.evaluation.experiments import FLOCKING_CONFIG
+    from rl.flocking import flocking_config
+
+    lc = FLOCKING_CONFIG(3)
+    lc.episodes = 800
+    assert config_dict(sweep.cacer_config(3, 800)) == config_dict(flocking_config("cacer", lc))
+    assert config_dict(DPERConfig(seed=3, episodes=800)) == config_dict(flocking_config("cacer-dper", lc))
 
 
 @pytest.mark.parametrize("argv, message", [
     (["--only", "alpha0.5"], "unknown variants alpha0.5"),
     (["--episodes", "100"], "too short"),
     (["--seeds", "2-1"], "not a list of seeds"),
-    (["--defaults", "/no/such/dir"], "is not a directory"),
+    (["--curves-dir", __file__], "is a file"),
 ])
 def test_bad_arguments_are_refused_before_any_training(argv, message, capsys):
     with pytest.raises(SystemExit):
@@ -83,7 +84,7 @@ def test_bad_arguments_are_refused_before_any_training(argv, message, capsys):
     assert message in capsys.readouterr().err
 
 
-def test_with_cacer_of_the_same_seed_each_variant_gets_its_gap_to_cacer_too(tmp_path):
+def test_with_cacer_of_the_same_seed_each_variant_gets_its_gap_to_cacer_too():
     rows = {"default": _rows([-5, -3, -2, -1]), "alpha0.3": _rows([-4, -3, -1, -0.5])}
     table = sweep.seed_table(rows, 400, cacer=_rows([-3, -2, -1, -0.25]))
     assert table["alpha0.3"]["gap_to_cacer_final"] == pytest.approx(-0.25)
@@ -92,5 +93,3 @@ def test_with_cacer_of_the_same_seed_each_variant_gets_its_gap_to_cacer_too(tmp_
     assert over["alpha0.3"]["cacer_final_gap"] == {"mean": pytest.approx(-0.25), "se": 0.0, "n": 2}
     with pytest.raises(ValueError, match="logged different episodes"):
         sweep.seed_table(rows, 400, cacer=_rows([-3, -2, -1]))
-    assert sweep.cacer_run(None, 1, 800) is None
-    assert sweep.cacer_run(tmp_path, 1, 800) is None  # not trained there: read, never trained
