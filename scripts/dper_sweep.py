@@ -184,24 +184,49 @@ def main(argv=None) -> int:
 
 
 def _plot(result: dict, path: Path) -> None:
-    """GAve against episodes: one colour per variant, one line per seed."""
+    """One seed: GAve against episodes, one line per variant. Several: the mean curve of each
+    variant over seeds with its 95 % band, and beside it each variant's paired gap to the
+    defaults, seed by seed (thin) and its mean (thick)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.4, 4))
     colours = {name: f"C{k}" for k, name in enumerate(VARIANTS)}
-    for k, (seed, table) in enumerate(result["per_seed"].items()):
-        for name, t in table.items():
-            ax.plot(t["episodes"], t["gave"], marker="o", ms=3, color=colours[name], alpha=0.85,
-                    label=name if k == 0 else None)
-    seeds = ", ".join(map(str, result["seeds"]))
-    ax.set(xlabel="training episodes", ylabel="GAve (last 100 episodes)",
-           title=f"CACER-DPER replay knobs, seed{'s' if len(result['seeds']) > 1 else ''} {seeds}, "
-                 f"{result['episodes']} episodes")
-    ax.grid(alpha=0.3)
-    ax.legend()
+    seeds = list(result["per_seed"])
+    tables = list(result["per_seed"].values())
+    names = list(tables[0])
+    title = f"CACER-DPER replay knobs, {result['episodes']} episodes"
+    if len(seeds) == 1:
+        fig, ax = plt.subplots(figsize=(6.4, 4))
+        for name, t in tables[0].items():
+            ax.plot(t["episodes"], t["gave"], marker="o", ms=3, color=colours[name], label=name)
+        ax.set(xlabel="training episodes", ylabel="GAve (last 100 episodes)", title=f"{title}, seed {seeds[0]}")
+        ax.grid(alpha=0.3)
+        ax.legend()
+    else:
+        fig, (ax, gap_ax) = plt.subplots(1, 2, figsize=(11, 4))
+        episodes = tables[0]["default"]["episodes"]
+        for name in names:
+            gave = np.array([t[name]["gave"] for t in tables])
+            mean, half = gave.mean(0), confidence_half_width(gave)
+            ax.plot(episodes, mean, marker="o", ms=3, color=colours[name], label=name)
+            ax.fill_between(episodes, mean - half, mean + half, color=colours[name], alpha=0.2)
+            if name == "default":
+                continue
+            gaps = gave - np.array([t["default"]["gave"] for t in tables])
+            for row in gaps:
+                gap_ax.plot(episodes, row, color=colours[name], alpha=0.35, lw=1)
+            gap_ax.plot(episodes, gaps.mean(0), marker="o", ms=3, color=colours[name], lw=2.2,
+                        label=f"{name} - default (mean; thin: each seed)")
+        gap_ax.axhline(0.0, color="k", lw=0.8)
+        fig.suptitle(f"{title}, seeds {', '.join(map(str, seeds))}")
+        ax.set(xlabel="training episodes", ylabel="GAve (last 100 episodes)", title="mean and 95 % band over seeds")
+        gap_ax.set(xlabel="training episodes", ylabel="paired gap in GAve",
+                   title="against the defaults' run of the same seed")
+        for a in (ax, gap_ax):
+            a.grid(alpha=0.3)
+            a.legend(fontsize=8)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
     plt.close(fig)

@@ -733,7 +733,7 @@ def _dper_to_cacer(over: dict, names: list[str]) -> str:
     rows = [[n, signed(over[n]["cacer_final_gap"]["mean"], over[n]["cacer_final_gap"]["se"], 3),
              signed(over[n]["cacer_second_half_gap"]["mean"], over[n]["cacer_second_half_gap"]["se"], 3)]
             for n in names]
-    return ("\nEach against CACER's run of the same seed (the learning curves' runs), mean +- standard error over "
+    return ("\nEach against CACER's run of the same seed (in --curves-dir), mean +- standard error over "
             "seeds:\n\n" + table(["CACER-DPER", "- CACER, final", "- CACER, second half"], rows) + "\n")
 
 
