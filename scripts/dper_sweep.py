@@ -19,7 +19,7 @@ writes OUT/dper_sweep.json and OUT/dper_sweep.png. ``--curves-dir DIR`` shares t
 ``hut experiment learning-curves`` (its ``--runs-dir``): the defaults' run of seed N is
 DIR/cacer-dper-seedN, and CACER's run of the seed, DIR/cacer-seedN, is the second reference
 (each variant's paired gap to CACER); both are trained there when missing, with the
-configuration learning-curves trains, so each command reuses the other's runs. About 8 min per
+configuration learning-curves trains (``curve_config``), so each command reuses the other's runs. About 8 min per
 400-episode run on one thread here.
 """
 
@@ -34,10 +34,9 @@ from pathlib import Path
 import numpy as np
 
 from hut_mj.cli import seed_list
-from hut_mj.evaluation.experiments import finished_run
+from hut_mj.evaluation.experiments import curve_config, finished_run
 from hut_mj.evaluation.stats import confidence_half_width, paired_stats
 from hut_mj.outputs import save_figure, write_json
-from rl.flocking import DPERConfig, FlockingConfig, flocking_config
 from rl.train import train_flocking
 
 VARIANTS = {"default": {}, "alpha0.3": {"alpha": 0.3}, "alpha1.0": {"alpha": 1.0},
@@ -106,11 +105,6 @@ def over_seeds(per_seed: dict[int, dict[str, dict]], names: list[str]) -> dict[s
     return out
 
 
-def cacer_config(seed: int, episodes: int) -> FlockingConfig:
-    """CACER's configuration in the learning curves (the defaults, one seed, ``episodes``)."""
-    return flocking_config("cacer", FlockingConfig(seed=seed, episodes=episodes))
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--episodes", type=int, default=400)
@@ -136,7 +130,7 @@ def main(argv=None) -> int:
     dirs, cacer = {}, {}
     for seed in args.seeds:
         runs = Path(args.runs_dir) / f"{args.episodes}ep-seed{seed}"
-        configs = {name: replace(DPERConfig(seed=seed, episodes=args.episodes), **VARIANTS[name]) for name in names}
+        configs = {name: replace(curve_config("cacer-dper", seed, args.episodes), **VARIANTS[name]) for name in names}
         dirs[seed] = {name: run_dir(runs, args.curves_dir, name, seed) for name in names}
         for name in names:
             if not finished_run(dirs[seed][name], configs[name]):
@@ -144,9 +138,9 @@ def main(argv=None) -> int:
                 train_flocking("cacer-dper", configs[name], dirs[seed][name], threads=args.threads)
         if args.curves_dir is not None:
             cacer[seed] = args.curves_dir / f"cacer-seed{seed}"
-            if not finished_run(cacer[seed], cacer_config(seed, args.episodes)):
+            if not finished_run(cacer[seed], curve_config("cacer", seed, args.episodes)):
                 print(f"training the reference CACER ({args.episodes} episodes, seed {seed})", flush=True)
-                train_flocking("cacer", cacer_config(seed, args.episodes), cacer[seed], threads=args.threads)
+                train_flocking("cacer", curve_config("cacer", seed, args.episodes), cacer[seed], threads=args.threads)
 
     per_seed = {seed: seed_table({name: read_rows(dirs[seed][name]) for name in names}, args.episodes,
                                  read_rows(cacer[seed]) if cacer else None)

@@ -62,14 +62,11 @@ def test_with_the_learning_curves_runs_the_defaults_are_their_cacer_dper_run_and
     assert sweep.run_dir(own, curves, "default", 3) == curves / "cacer-dper-seed3"
     assert sweep.run_dir(own, None, "default", 3) == own / "default"
     assert sweep.run_dir(own, curves, "alpha0.3", 3) == own / "alpha0.3"
-    # the configurations learning-curves trains, so that either command reuses the other's runs
-    from hut_mj.evaluation.experiments import FLOCKING_CONFIG
-    from rl.flocking import flocking_config
+    # the sweep's defaults are the learning curves' CACER-DPER run: the same configuration
+    from hut_mj.evaluation.experiments import curve_config
 
-    lc = FLOCKING_CONFIG(3)
-    lc.episodes = 800
-    assert config_dict(sweep.cacer_config(3, 800)) == config_dict(flocking_config("cacer", lc))
-    assert config_dict(DPERConfig(seed=3, episodes=800)) == config_dict(flocking_config("cacer-dper", lc))
+    assert config_dict(curve_config("cacer-dper", 3, 800)) == config_dict(DPERConfig(seed=3, episodes=800))
+    assert curve_config("cacer", 3, 800).episodes == 800 and type(curve_config("cacer", 3)).__name__ == "FlockingConfig"
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -58,8 +58,8 @@ class ConsoleOperator:
 
     def next_decision(self) -> float:
         """The mission time of the decision that takes up a command queued now, s: one interval
-        after the last decision that took up commands (the one being made counts), or the
-        second decision before any (the first makes the plan and takes none)."""
+        after the last decision that took up commands (the one being made counts); before any,
+        the second decision (the first, at t=0, makes the plan and takes none)."""
         with self._lock:
             return self._next()
 

@@ -83,6 +83,17 @@ def FLOCKING_CONFIG(seed: int):
     return FlockingConfig(seed=seed)
 
 
+def curve_config(algo: str, seed: int, episodes: int | None = None):
+    """The configuration the learning-curve run of ``algo`` and ``seed`` trains with (and any
+    other command that shares its runs): :func:`FLOCKING_CONFIG`, ``episodes`` long if given."""
+    from rl.flocking import flocking_config
+
+    config = FLOCKING_CONFIG(seed)
+    if episodes is not None:
+        config.episodes = episodes
+    return flocking_config(algo, config)
+
+
 LEARNING_ALGOS = ("cacer", "ddpg")
 #: the algorithms learning-curves can train, and their colours in the plot
 ALGO_COLOURS = {"cacer": "tab:blue", "ddpg": "tab:orange", "cacer-dper": "tab:purple"}
@@ -98,7 +109,6 @@ def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs
     ``ray`` (``hut_mj.scaleout.RayOptions``) trains the missing runs as Ray tasks, one per
     (algorithm, seed), each written into its run directory here as it returns, so an interrupted
     sweep keeps (and a rerun reuses) every run finished before it."""
-    from rl.flocking import flocking_config
     from rl.runs import config_dict
     from rl.train import train_flocking, train_unit, write_unit
 
@@ -109,10 +119,7 @@ def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs
                          f"got {', '.join(algos) or 'none'}")
 
     def configured(algo, seed):
-        config = FLOCKING_CONFIG(seed)
-        if episodes is not None:
-            config.episodes = episodes
-        return flocking_config(algo, config)
+        return curve_config(algo, seed, episodes)
 
     curves, summaries = {}, {}
     if ray is not None:
