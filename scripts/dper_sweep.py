@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from hut_mj.cli import seed_list
-from hut_mj.evaluation.experiments import curve_config, finished_run
+from hut_mj.evaluation.experiments import curve_config, finished_run, second_half
 from hut_mj.evaluation.stats import confidence_half_width, paired_stats
 from hut_mj.outputs import save_figure, write_json
 from rl.train import train_flocking
@@ -58,7 +58,7 @@ def run_dir(runs: Path, curves: Path | None, name: str, seed: int) -> Path:
     return runs / name
 
 
-def seed_table(rows: dict[str, dict[str, np.ndarray]], episodes: int,
+def seed_table(rows: dict[str, dict[str, np.ndarray]],
                cacer: dict[str, np.ndarray] | None = None) -> dict[str, dict]:
     """Each variant of one seed against the defaults' run of the same seed (and against CACER's
     run of that seed, when given: it flies the same scenarios too)."""
@@ -70,7 +70,7 @@ def seed_table(rows: dict[str, dict[str, np.ndarray]], episodes: int,
             raise ValueError(f"the runs of {name} and its reference logged different episodes; train them "
                              "with the same episodes and log_every")
         gap = r["gave"] - base["gave"]
-        late = r["episode"] >= episodes / 2
+        late = second_half(r["episode"])
         table[name] = dict(episodes=r["episode"].tolist(), gave=r["gave"].tolist(),
                            final_gave=float(r["gave"][-1]), final_gap=float(gap[-1]),
                            gap_to_default_mean=float(gap.mean()),
@@ -142,7 +142,7 @@ def main(argv=None) -> int:
                 print(f"training the reference CACER ({args.episodes} episodes, seed {seed})", flush=True)
                 train_flocking("cacer", curve_config("cacer", seed, args.episodes), cacer[seed], threads=args.threads)
 
-    per_seed = {seed: seed_table({name: read_rows(dirs[seed][name]) for name in names}, args.episodes,
+    per_seed = {seed: seed_table({name: read_rows(dirs[seed][name]) for name in names},
                                  read_rows(cacer[seed]) if cacer else None)
                 for seed in args.seeds}
     result = dict(seeds=list(args.seeds), episodes=args.episodes,

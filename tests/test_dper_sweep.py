@@ -36,7 +36,7 @@ def _rows(gave):
 
 
 def test_a_variant_is_paired_with_the_defaults_run_of_its_own_seed():
-    table = sweep.seed_table({"default": _rows([-5, -3, -2, -1]), "alpha0.3": _rows([-4, -3, -1, -0.5])}, 400)
+    table = sweep.seed_table({"default": _rows([-5, -3, -2, -1]), "alpha0.3": _rows([-4, -3, -1, -0.5])})
     a = table["alpha0.3"]
     assert a["final_gave"] == -0.5 and a["final_gap"] == 0.5
     assert a["gap_to_default_mean"] == pytest.approx((1 + 0 + 1 + 0.5) / 4)
@@ -46,13 +46,13 @@ def test_a_variant_is_paired_with_the_defaults_run_of_its_own_seed():
 
 
 def test_the_gaps_over_seeds_are_the_mean_and_standard_error_of_one_difference_per_seed():
-    per_seed = {seed: sweep.seed_table({"default": _rows([-4, -3, -2]), "alpha0.3": _rows([-4, -3, -2 + gap])}, 500)
+    per_seed = {seed: sweep.seed_table({"default": _rows([-4, -3, -2]), "alpha0.3": _rows([-4, -3 + gap, -2 + gap])})
                 for seed, gap in [(1, 0.3), (2, -0.1), (3, 0.4)]}
     over = sweep.over_seeds(per_seed, ["default", "alpha0.3"])["alpha0.3"]
     gaps = np.array([0.3, -0.1, 0.4])
     assert over["final_gap"]["mean"] == pytest.approx(gaps.mean())
     assert over["final_gap"]["se"] == pytest.approx(gaps.std(ddof=1) / np.sqrt(3))
-    assert over["second_half_gap"]["mean"] == pytest.approx(gaps.mean())  # the second half: episode 300 only
+    assert over["second_half_gap"]["mean"] == pytest.approx(gaps.mean())  # the second half: episodes 200 and 300
     assert (over["seeds_ahead_second_half"], over["seeds"]) == (2, 3)
     assert over["final_gave"] == pytest.approx((-2 + gaps).mean())
 
@@ -83,10 +83,10 @@ def test_bad_arguments_are_refused_before_any_training(argv, message, capsys):
 
 def test_with_cacer_of_the_same_seed_each_variant_gets_its_gap_to_cacer_too():
     rows = {"default": _rows([-5, -3, -2, -1]), "alpha0.3": _rows([-4, -3, -1, -0.5])}
-    table = sweep.seed_table(rows, 400, cacer=_rows([-3, -2, -1, -0.25]))
+    table = sweep.seed_table(rows, cacer=_rows([-3, -2, -1, -0.25]))
     assert table["alpha0.3"]["gap_to_cacer_final"] == pytest.approx(-0.25)
     assert table["default"]["gap_to_cacer_second_half"] == pytest.approx((-1 - 1 - 0.75) / 3)
     over = sweep.over_seeds({1: table, 2: table}, ["default", "alpha0.3"])
     assert over["alpha0.3"]["cacer_final_gap"] == {"mean": pytest.approx(-0.25), "se": 0.0, "n": 2}
     with pytest.raises(ValueError, match="logged different episodes"):
-        sweep.seed_table(rows, 400, cacer=_rows([-3, -2, -1]))
+        sweep.seed_table(rows, cacer=_rows([-3, -2, -1]))

@@ -176,13 +176,20 @@ def learning_curves(seeds=(0, 1, 2), episodes: int | None = None, runs_dir="runs
     return result
 
 
+def second_half(episodes) -> np.ndarray:
+    """Which log rows of a curve fall in the second half of its training (from half the last
+    logged episode count on): the rows every "second half" figure averages."""
+    episodes = np.asarray(episodes, float)
+    return episodes >= episodes[-1] / 2
+
+
 def _gap_figures(gap: dict) -> dict:
     """A paired gap (``paired_gap``) with its 95 % band row by row, its mean over the second half
     of training (seed by seed, then the band over seeds), and how many seed-by-row pairs are
     above zero."""
     diff = np.array(gap["per_seed"])
     gap["ci95"] = confidence_half_width(diff).tolist()
-    late = np.array(gap["episodes"]) >= gap["episodes"][-1] / 2
+    late = second_half(gap["episodes"])
     per_seed = diff[:, late].mean(1)
     gap["second_half"] = dict(from_episode=float(np.array(gap["episodes"])[late][0]),
                               mean=float(per_seed.mean()),
