@@ -66,7 +66,8 @@ from figure_tables import (  # noqa: E402  the renderers of every block
     mission_readme, mission_scale, modes_ablation, modes_arbitration, modes_docs, modes_failures,
     modes_presets, modes_readme, pathplan_readme, scaleout, crosscheck_table)
 from mission_tables import (  # noqa: E402
-    initiative_ablations, initiative_sweep, mav_tasks, modes_operators, team_model_table, whatif_calibration)
+    initiative_ablations, initiative_sizes, initiative_sweep, mav_tasks, modes_operators, team_model_table,
+    whatif_calibration)
 from marl_tables import allocation_curves, allocation_readme  # noqa: E402
 
 
@@ -187,9 +188,12 @@ register(Figure("mav-tasks", ["{python}", "scripts/mav_tasks.py", "--json", "{ou
 register(Figure("initiative-ablations", ["{python}", "scripts/initiative.py", "--parts", "ablations", "--operators", "3",
                                          "--jobs", "2", "--out", "{out}", "--no-progress"],
                 "initiative.json", {"table": initiative_ablations}, [("initiative.png", "initiative_ablations.png")]))
-register(Figure("initiative-sweep", ["{python}", "scripts/initiative.py", "--parts", "sweep", "--sweep-operators", "3",
-                                     "--sweep-episodes", "1", "--out", "{out}", "--no-progress"],
+register(Figure("initiative-sweep", ["{python}", "scripts/initiative.py", "--parts", "sweep", "--sweep-operators", "4",
+                                     "--sweep-episodes", "2", "--jobs", "2", "--out", "{out}", "--no-progress"],
                 "initiative.json", {"table": initiative_sweep}, [("initiative.png", "initiative_sweep.png")]))
+register(Figure("initiative-sizes", ["{python}", "scripts/initiative.py", "--parts", "sizes", "--sweep-operators", "4",
+                                     "--sweep-episodes", "2", "--jobs", "2", "--out", "{out}", "--no-progress"],
+                "initiative.json", {"table": initiative_sizes}, [("initiative.png", "initiative_sizes.png")]))
 register(Figure("crosscheck", ["hut", "crosscheck", "jsbsim", "--out", "{out}/crosscheck.json",
                                "--plot", "{out}/crosscheck.png"], "crosscheck.json",
                 {"table": crosscheck_table}, [("crosscheck.png", "crosscheck_jsbsim.png")]))

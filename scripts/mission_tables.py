@@ -121,6 +121,23 @@ def initiative_ablations(data: dict) -> str:
                      "time - autonomous, both successful (s)"], rows) + "\n")
 
 
+def initiative_sizes(data: dict) -> str:
+    s = data["result"]["sizes"]
+    rows = []
+    for c in s["cells"]:
+        auto = c["autonomous"]
+        rows.append([f"{c['uavs']} ({c['formations']})", f"{c['successes']}/{c['missions']}",
+                     f"{auto['successes']}/{auto['missions']}", _paired_cell(c["success - autonomous"]),
+                     _paired_cell(c["time - autonomous (both successful)"], 0),
+                     f"{c['uavs_lost']:.2f} / {auto['uavs_lost']:.2f}", f"{c['mav_lost']} / {auto['mav_lost']}"])
+    return (f"{s['operators']} operators x {s['episodes']} episodes per team size (seeds from {s['seed']}, the seeded "
+            "enemy), mixed mode with the team's evaluation of commands, against autonomy flown by the same team on the "
+            "same missions (paired, +- SE):\n\n"
+            + table(["UAVs (formations)", "mixed success", "autonomous success", "success, mixed - autonomous",
+                     "time, mixed - autonomous, both successful (s)", "UAVs lost per mission, mixed / autonomous",
+                     "MAV lost, mixed / autonomous"], rows) + "\n")
+
+
 def initiative_sweep(data: dict) -> str:
     s = data["result"]["sweep"]
     auto = s["autonomous"]

@@ -42,7 +42,20 @@ def test_the_sweep_pairs_each_cell_with_autonomy_at_its_own_picture_errors():
 def test_unknown_parts_and_bad_counts_are_refused_before_any_mission(tmp_path, capsys):
     with pytest.raises(SystemExit) as raised:
         initiative.main(["--out", str(tmp_path), "--parts", "sweeps"])
-    assert raised.value.code == 2 and "choose from ablations, sweep" in capsys.readouterr().err
+    assert raised.value.code == 2 and "choose from ablations, sweep, sizes" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         initiative.main(["--out", str(tmp_path), "--jobs", "0"])
     assert "--jobs must be >= 1" in capsys.readouterr().err
+
+
+def test_the_team_sizes_pair_mixed_with_autonomy_flown_by_the_same_team():
+    jobs = initiative.size_jobs(2, 1, False)
+    assert sorted(job[6] for job in jobs.values()) == sorted(2 * list(initiative.FORMATIONS))
+    rows = {}
+    for name in jobs:
+        mode = "autonomous" if "autonomous" in name else "mixed"
+        rows[name] = {mode: _rows([1, 1] if mode == "mixed" else [1, 0])}
+    sizes = initiative.sizes(rows, 2, 1)
+    assert [c["uavs"] for c in sizes["cells"]] == [2 * f for f in initiative.FORMATIONS]
+    assert all(c["success - autonomous"]["mean"] == pytest.approx(0.5) for c in sizes["cells"])
+    assert all(c["autonomous"]["successes"] == 1 for c in sizes["cells"])

@@ -135,6 +135,33 @@ def test_ten_aircraft_are_planned_by_parts_flown_and_replanned():
     assert {a for r in result.run.runs if r.start is not None for a in r.action.agents} >= {"MAV2", "UAVz4"}
 
 
+def test_more_formations_change_the_team_and_nothing_of_the_enemy(capsys):
+    seeded, bigger = generate(4), generate(4, formations=4)
+    assert generate(4, formations=2) == seeded
+    assert bigger.model_copy(update={"aircraft": seeded.aircraft}) == seeded
+    assert bigger.layout().names[5:] == ("UAVz3", "UAVzd3", "UAVz4", "UAVzd4")
+    assert bigger.layout().formations == ("Formation1", "Formation2", "Formation3", "Formation4")
+    assert len({a.altitude for a in bigger.aircraft}) == 9  # every aircraft at its own altitude
+    assert generate(4, formations=1).layout().names == ("MAV", "UAVz1", "UAVzd1")
+    for bad in (0, 9, 2.5, True):
+        with pytest.raises(ValueError, match="formations must be an integer from 1 to 8"):
+            generate(4, formations=bad)
+    assert main(["scenario", "new", "--formations", "9"]) == 2
+    assert "--formations: must be from 1 to 8" in capsys.readouterr().err
+
+
+def test_a_larger_team_on_the_seeded_enemy_flies_on_its_picture_and_senses_with_every_aircraft():
+    """Eight UAVs beside the MAV: the team plans on its picture (not the ground truth), every
+    aircraft's sensor feeds it, and a package without a MAV of its own borrows it."""
+    scenario = generate(2001, formations=4)
+    result = fly(2001, scenario=scenario, until=120)
+    run = result.run
+    assert run.pictured and run.picture.names == scenario.layout().names
+    assert [s["range"] for s in run.picture.sensors[5:7]] == [2000.0, 1200.0]  # a uav_z's, a uav_zd's
+    assert run.plans[0].result.parts is not None
+    assert {a for r in run.runs if r.start is not None for a in r.action.agents} >= {"UAVz3", "UAVz4"}
+
+
 def test_the_console_flies_a_team_of_ten(tmp_path):
     from hut_mj.console.session import ConsoleSession
     from hut_mj.mission.executor import MissionConfig

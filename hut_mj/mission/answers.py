@@ -44,7 +44,7 @@ class Advice:
 def completion(run, command: Command, view: MissionView) -> tuple[PlanRecord | None, str | None]:
     """The planner's completion of a reallocation (``planner.sketch``), or why there is none."""
     try:
-        sketch = evaluation.sketch_of(command, run.current)
+        sketch = evaluation.sketch_of(command, run.current, run.layout.aircraft)
     except ValueError as why:
         return None, str(why)
     world = run.replanner.world(view, run.time, run.knowledge, run.names, set(run.overrides), run.withdrawn)

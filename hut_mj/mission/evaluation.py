@@ -29,12 +29,13 @@ _ROLE = {"strike": StrikeWith, "identify": IdentifyWith, "assess": AssessWith}
 _SEARCHES = ("search", "search_escorted")
 
 
-def sketch_of(command, runs=()) -> Sketch | None:
+def sketch_of(command, runs=(), team=TEAM) -> Sketch | None:
     """The human's choice a command makes, as a plan sketch: a ``strike`` or ``search`` (the
     aircraft does that work), an ``assign`` (the task location's search, or the target's work
     in its role, goes to the aircraft or formation), a ``swap`` (each of the two takes the task
     locations the other has still to search in the current plan, ``runs``); ``None`` for a
-    command that makes no choice of who does what.
+    command that makes no choice of who does what. ``team``: (name, airframe, formation) per
+    aircraft (a layout's ``aircraft``; default the seeded team), whose formations a swap names.
 
     Raises:
         ValueError: a swap of two that have nothing left to search (the message says so).
@@ -48,7 +49,7 @@ def sketch_of(command, runs=()) -> Sketch | None:
             return Sketch((Assign(command.place, command.aircraft),))
         return Sketch((_ROLE[command.role](command.target, command.aircraft),))
     if command.kind == "swap":
-        mine, theirs = _searches_of(command.aircraft, runs), _searches_of(command.other, runs)
+        mine, theirs = _searches_of(command.aircraft, runs, team), _searches_of(command.other, runs, team)
         if not mine and not theirs:
             raise ValueError(f"neither {command.aircraft} nor {command.other} has a task location still to "
                              "search in the plan")
@@ -57,7 +58,7 @@ def sketch_of(command, runs=()) -> Sketch | None:
     return None
 
 
-def _searches_of(agent: str, runs) -> list[str]:
+def _searches_of(agent: str, runs, team=TEAM) -> list[str]:
     """The task locations ``agent`` (an aircraft, or a formation: its members) has still to
     search in the plan's ``runs``."""
     out = []
@@ -66,13 +67,13 @@ def _searches_of(agent: str, runs) -> list[str]:
         if run.status in ("pending", "running") and action.name in _SEARCHES:
             place = action.args[-1]
             members = action.args[:-1]
-            if (agent in members or agent == _formation_of(members)) and place not in out:
+            if (agent in members or agent == _formation_of(members, team)) and place not in out:
                 out.append(place)
     return out
 
 
-def _formation_of(members) -> str | None:
-    formations = {formation for name, _, formation in TEAM if name in members}
+def _formation_of(members, team=TEAM) -> str | None:
+    formations = {formation for name, _, formation in team if name in members}
     return formations.pop() if len(formations) == 1 else None
 
 

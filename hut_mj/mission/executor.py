@@ -306,7 +306,7 @@ class MissionRun:
         sensed = []
         if self.pictured:
             if self.picture is None:
-                self.picture = Picture(self.seed, observation, self.config.picture)
+                self.picture = Picture(self.seed, observation, self.config.picture, self.layout.aircraft)
             sensed = self.picture.update(observation)
             observation = self.picture.team()
         self.seen = observation
@@ -334,7 +334,7 @@ class MissionRun:
             if reported:  # the pilot's reports are in the team's picture from now on
                 triggers += reported
                 self.seen = self.picture.team()
-                view = self._view = MissionView(self.seen)
+                view = self._view = MissionView(self.seen, self.layout)
             if triggers:
                 self._replan(view, triggers)
         for _ in range(len(self.current) + 1):  # start what is ready, end what ends at once
@@ -668,9 +668,9 @@ class MissionRun:
     @property
     def pictured(self) -> bool:
         """Whether the team flies on its picture of the enemy (``hut_mj.mission.picture``): with
-        the picture on and the seeded scenarios' rows (the picture reads them; a scenario of
-        another layout is flown on the ground truth)."""
-        return self.config.picture.enabled and self.layout.seeded_shape()
+        the picture on and the seeded scenarios' enemy rows, whatever the team (the picture
+        reads those rows; a scenario of other enemy rows is flown on the ground truth)."""
+        return self.config.picture.enabled and self.layout.seeded_enemy()
 
     # ------------------------------------------------------------------ 4. planning
 

@@ -213,6 +213,8 @@ class Picture:
         seed: The mission's seed (its intelligence and its sensors' draws).
         truth: The suite's first observation.
         config: What the picture gets wrong.
+        team: (name, airframe, ...) per aircraft, in team order (a layout's ``aircraft``);
+            default the seeded scenarios' five. Each senses with its airframe's sensor.
 
     Attributes:
         shared: The team's shared picture.
@@ -221,11 +223,12 @@ class Picture:
         events: What the last update (or report) changed, as typed events.
     """
 
-    def __init__(self, seed: int, truth, config: PictureConfig | None = None):
+    def __init__(self, seed: int, truth, config: PictureConfig | None = None, team=None):
         self.config = config or PictureConfig()
         truth = MissionView(truth)
-        self.names = tuple(name for name, _ in hut_mj.TEAM)
-        self.sensors = [self.config.model.values("sensors", airframe) for _, airframe in hut_mj.TEAM]
+        team = hut_mj.TEAM if team is None else tuple(team)
+        self.names = tuple(member[0] for member in team)
+        self.sensors = [self.config.model.values("sensors", member[1]) for member in team]
         self.resolve = float(self.config.model.value("intel", "resolve"))
         self.intel = draw_intel(seed, truth, self.config)
         self.random = _stream(seed, "sensors")

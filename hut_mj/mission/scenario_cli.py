@@ -20,6 +20,8 @@ def _parser() -> argparse.ArgumentParser:
     new.add_argument("--seed", type=_count, default=0, help="scenario seed (default 0)")
     new.add_argument("--packages", type=_positive, default=1,
                      help="packages of the team side by side, 20 km apart (2: 10 aircraft, 4: 20; default 1)")
+    new.add_argument("--formations", type=_formations, default=2,
+                     help="formations beside the MAV, the enemy unchanged (1-8: 2 to 16 UAVs; default 2)")
     new.add_argument("--out", type=_toml_file, help="the file to write (default: print it)")
     validate = sub.add_parser("validate", help="check a scenario file; says what is wrong, where and the fix")
     validate.add_argument("file", help="FILE.toml, or a shipped scenario's name (paper)")
@@ -43,6 +45,15 @@ def _positive(text: str) -> int:
     value = _count(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def _formations(text: str) -> int:
+    from hut_mj.suite.scenario import MAX_FORMATIONS
+
+    value = _count(text)
+    if not 1 <= value <= MAX_FORMATIONS:
+        raise argparse.ArgumentTypeError(f"must be from 1 to {MAX_FORMATIONS} (each a scout and an escort), got {value}")
     return value
 
 
@@ -277,7 +288,7 @@ def scenario_main(argv: Sequence[str]) -> int:
 
     try:
         if args.action == "new":
-            scenario = generate(args.seed)
+            scenario = generate(args.seed, formations=args.formations)
             if args.packages > 1:
                 scenario = tile(scenario, args.packages)
             if args.out is None:

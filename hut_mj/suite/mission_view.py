@@ -206,13 +206,12 @@ class Layout:
         """The names of the emitters (SAM sites, radar stations, pop-up slots), in row order."""
         return tuple(self.unit_name(row) for row in self.sam_rows + self.radar_rows + self.popup_rows)
 
-    def seeded_shape(self) -> bool:
-        """Whether the rows and the team are the seeded scenarios' (``DEFAULT_LAYOUT`` but where
-        the targets stand): what the parts written for those rows alone (``hut_mj.mission.picture``)
-        can fly."""
+    def seeded_enemy(self) -> bool:
+        """Whether the task locations and the units' rows are the seeded scenarios' (any team:
+        ``hut scenario new --formations F``), which the team's picture can read."""
         from dataclasses import replace
 
-        return replace(self, target_at=None) == DEFAULT_LAYOUT
+        return replace(self, aircraft=DEFAULT_AIRCRAFT, target_at=None) == DEFAULT_LAYOUT
 
     def fits(self, observation: Mapping[str, np.ndarray]) -> bool:
         """Whether ``observation``'s arrays have this layout's shapes."""

@@ -446,7 +446,7 @@ def _layout(s: Scenario) -> Layout:
 # ---------------------------------------------------------------------------------- the seeded generator
 
 
-def generate(random: np.random.RandomState | int, name: str | None = None) -> Scenario:
+def generate(random: np.random.RandomState | int, name: str | None = None, formations: int = 2) -> Scenario:
     """The seeded scenario of ``mission/hut``: its draws from ``random``, in the suite's order.
 
     The enemy zone lies in a random direction: 4 task locations 5-9 km from the base, 0.5 rad
@@ -459,10 +459,21 @@ def generate(random: np.random.RandomState | int, name: str | None = None) -> Sc
     Args:
         random: The episode's random state (advanced by the draws) or a seed.
         name: The scenario's name (default ``seed S`` for an int seed).
+        formations: The team's formations (a ``uav_z`` scout and a ``uav_zd`` escort each)
+            beside its one MAV: 2 is the seeded team; others change only the team (the enemy's
+            draws are the same): formation k (``UAVz{k}``, ``UAVzd{k}``, ``Formation{k}``)
+            starts on alternate sides of the MAV, 250 m further out every second formation,
+            40 m lower than formation k - 1 (every aircraft at its own altitude).
 
     Returns:
         The scenario (its ``seed`` the int given, else 0).
+
+    Raises:
+        ValueError: ``formations`` not an integer in 1 ... ``MAX_FORMATIONS``.
     """
+    if isinstance(formations, bool) or not isinstance(formations, (int, np.integer)) \
+            or not 1 <= formations <= MAX_FORMATIONS:
+        raise ValueError(f"formations must be an integer from 1 to {MAX_FORMATIONS}, got {formations!r}")
     seed = int(random) if isinstance(random, (int, np.integer)) else 0
     if isinstance(random, (int, np.integer)):
         random = np.random.RandomState(int(random))
@@ -482,10 +493,9 @@ def generate(random: np.random.RandomState | int, name: str | None = None) -> Sc
     radar_range = [random.uniform(*threats.RADAR_RANGE) for _ in range(4)]
     c, s = math.cos(heading), math.sin(heading)
     team = []
-    for i, (member, airframe, formation) in enumerate(_DEFAULT_TEAM):
-        side, back = START_SIDE[i], START_BACK[i]
+    for member, airframe, formation, side, back, altitude in _team(int(formations)):
         team.append(Aircraft(name=member, airframe=airframe, formation=formation, x=back * c - side * s,
-                             y=back * s + side * c, altitude=BASE_ALTITUDE[i], heading=heading))
+                             y=back * s + side * c, altitude=altitude, heading=heading))
     return Scenario(
         name=f"seed {seed}" if name is None else name,
         description="the seeded scenario of mission/hut (hut scenario new --seed S)", seed=seed,
@@ -499,6 +509,25 @@ def generate(random: np.random.RandomState | int, name: str | None = None) -> Sc
 
 _DEFAULT_TEAM = (("MAV", "mav", None), ("UAVz1", "uav_z", "Formation1"), ("UAVzd1", "uav_zd", "Formation1"),
                  ("UAVz2", "uav_z", "Formation2"), ("UAVzd2", "uav_zd", "Formation2"))
+#: The most formations :func:`generate` places (the lowest then flies at 280 m, inside the
+#: autopilot's band).
+MAX_FORMATIONS = 8
+
+
+def _team(formations: int) -> list[tuple[str, str, str | None, float, float, float]]:
+    """(name, airframe, formation, side, back, altitude) per aircraft of a team of ``formations``
+    (:func:`generate`); formations 1 and 2 are the seeded team's."""
+    out = [(*_DEFAULT_TEAM[0], START_SIDE[0], START_BACK[0], BASE_ALTITUDE[0])]
+    for k in range(1, formations + 1):
+        if k <= 2:
+            out += [(*_DEFAULT_TEAM[i], START_SIDE[i], START_BACK[i], BASE_ALTITUDE[i]) for i in (2 * k - 1, 2 * k)]
+            continue
+        sign, out_by, drop = (1.0 if k % 2 else -1.0), 250.0 * ((k - 1) // 2), 40.0 * (k - 1)
+        out += [(f"UAVz{k}", "uav_z", f"Formation{k}", sign * (START_SIDE[1] + out_by), START_BACK[1],
+                 BASE_ALTITUDE[1] - drop),
+                (f"UAVzd{k}", "uav_zd", f"Formation{k}", sign * (START_SIDE[2] + out_by), START_BACK[2],
+                 BASE_ALTITUDE[2] - drop)]
+    return out
 
 
 def package_name(name: str, package: int) -> str:

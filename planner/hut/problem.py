@@ -69,7 +69,8 @@ def build_problem(world: HUTWorld, ia_table: IATable | None = None, domain: Doma
     )
     problem.set_task("WholeMission")
     problem.ia_table = ia_table if ia_table is not None else hut_ia_table()
-    problem.declare_interchangeable([(f, members[0], members[1]) for f, members in formations.items()])
+    if len(formations) >= 2:  # a team of one formation has nothing to swap it with
+        problem.declare_interchangeable([(f, members[0], members[1]) for f, members in formations.items()])
     extra_mavs = [(a.name,) for a in world.aircraft if a.kind == "MAV" and a.name != commander]
     if len(extra_mavs) >= 2:
         problem.declare_interchangeable(extra_mavs)

@@ -19,10 +19,12 @@ from dataclasses import replace
 
 import numpy as np
 
-import hut_mj
 from hut_mj.mission.display import Display
 from hut_mj.mission.team_model import TEAM_MODEL, TeamModel
-from hut_mj.mission.world import TRANSIT_SPEED
+from hut_mj.mission.world import KIND_OF_AIRFRAME, TRANSIT_SPEED
+
+#: The airframe of each kind an aircraft's view names.
+AIRFRAME_OF_KIND = {kind: airframe for airframe, kind in KIND_OF_AIRFRAME.items()}
 
 #: The activities that are work at a station (not flights).
 _WORK = ("search", "search_escorted", "identify", "identify_confirmed", "strike", "suppress", "assess")
@@ -85,7 +87,6 @@ def hard_location(display: Display, pilot: str = "MAV", model: TeamModel = TEAM_
     speed. The location it beats by the most, by more than ``hard_margin`` s, is returned.
     """
     margin = float(model.value("initiative", "hard_margin"))
-    airframes = {name: airframe for name, airframe in hut_mj.TEAM}
     try:
         mav = display.aircraft_named(pilot)
     except KeyError:
@@ -101,7 +102,7 @@ def hard_location(display: Display, pilot: str = "MAV", model: TeamModel = TEAM_
             continue
         at = np.array([view.x, view.y])
         eta = 0.0
-        speed = TRANSIT_SPEED[airframes[view.name]]
+        speed = TRANSIT_SPEED[AIRFRAME_OF_KIND[view.kind]]
         upcoming = ([view.doing] if view.doing is not None else []) + list(display.plan.get(view.name, ()))
         for activity in upcoming:
             place = activity.place
@@ -111,7 +112,7 @@ def hard_location(display: Display, pilot: str = "MAV", model: TeamModel = TEAM_
             eta += float(np.linalg.norm(station - at)) / speed
             at = station
             if activity.kind in ("search", "search_escorted"):
-                mine = float(np.hypot(station[0] - mav.x, station[1] - mav.y)) / TRANSIT_SPEED[airframes[pilot]]
+                mine = float(np.hypot(station[0] - mav.x, station[1] - mav.y)) / TRANSIT_SPEED[AIRFRAME_OF_KIND[mav.kind]]
                 if eta - mine > gain:
                     best, gain = place, eta - mine
     return best
