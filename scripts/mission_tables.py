@@ -100,8 +100,12 @@ def mav_tasks(data: dict) -> str:
 
 
 def _paired_cell(d: dict | None, digits: int = 2) -> str:
+    """A paired difference +- its standard error; with its count where pairs were dropped (times
+    of missions both succeeded), and no standard error from a single pair."""
     if d is None or d.get("mean") is None:
         return "-"
+    if d.get("n") == 1:
+        return f"{d['mean']:+.{digits}f} (n = 1)"
     return signed(d["mean"], d["se"], digits)
 
 
@@ -146,7 +150,8 @@ def initiative_sweep(data: dict) -> str:
         base = auto[str(c["error_scale"])]
         rows.append([f"{c['coverage']:g}", f"{c['error_scale']:g}", f"{c['successes']}/{c['missions']}",
                      f"{base['successes']}/{base['missions']}", _paired_cell(c["success - autonomous"]),
-                     _paired_cell(c["time - autonomous (both successful)"], 0)])
+                     _paired_cell(c["time - autonomous (both successful)"], 0),
+                     f"{c['mav_lost']} / {base['mav_lost']}"])
     windows = []
     for w in s["veto_windows"]:
         windows.append([f"{w['veto_window']:g}", f"{w['successes']}/{w['missions']}",
@@ -154,7 +159,8 @@ def initiative_sweep(data: dict) -> str:
     return (f"{s['operators']} operators x {s['episodes']} episodes per cell (seeds from {s['seed']}), mixed mode "
             "with the team's evaluation of commands, against autonomy on the same missions (paired, +- SE):\n\n"
             + table(["feed coverage", "picture error scale", "mixed success", "autonomous success",
-                     "success, mixed - autonomous", "time, mixed - autonomous, both successful (s)"], rows)
+                     "success, mixed - autonomous", "time, mixed - autonomous, both successful (s)",
+                     "MAV lost, mixed / autonomous"], rows)
             + "\n\nThe veto window (coverage and errors at the team model's defaults):\n\n"
             + table(["veto window (s)", "mixed success", "success, mixed - autonomous",
                      "time, mixed - autonomous, both successful (s)"], windows) + "\n")

@@ -50,6 +50,18 @@ def test_flying_the_file_is_flying_the_seed_bit_for_bit(tmp_path):
     assert np.array_equal(batch.tracks, alone.tracks)
 
 
+@pytest.mark.parametrize("seed", [5006, 5007])
+def test_a_file_of_the_seed_plans_on_the_teams_picture_not_on_where_the_file_puts_the_targets(seed):
+    """The file says where each target stands (the suite's truth); a team on its picture places
+    the targets where it believes them, as on the seeded mission (these seeds' intelligence puts
+    a target elsewhere than the truth: before the fix the file's first plan was another)."""
+    seeded = fly(seed, random_events=True, until=3)
+    filed = fly(seed, random_events=True, until=3, scenario=generate(seed))
+    assert filed.run.pictured and filed.run.layout == seeded.run.layout
+    assert filed.run.log[0].text == seeded.run.log[0].text
+    assert filed.run.plans[0].result.plans[0].actions == seeded.run.plans[0].result.plans[0].actions
+
+
 # ---------------------------------------------------------------------------------- errors
 
 

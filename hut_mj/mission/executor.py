@@ -196,6 +196,11 @@ class MissionRun:
         #: This decision's observation as the team sees it (what the steering flies on).
         self.seen = None
         self.layout = DEFAULT_LAYOUT if layout is None else layout
+        if self.pictured:
+            # where each target stands is the suite's truth: a team on its picture places the
+            # targets it believes in at the task location nearest to where it believes them,
+            # as on the seeded scenarios (a file of theirs flies as its seed does)
+            self.layout = replace(self.layout, target_at=None)
         self.names = self.layout.names
         self.team = team_of(self.layout)
         self.radii = tuple(loiter_radius_of(airframe) for airframe in self.layout.airframes)

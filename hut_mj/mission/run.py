@@ -106,9 +106,12 @@ def _evaluator(config: MissionConfig, world, copy: int, steering, seed: int, sce
     from hut_mj.mission.whatif import Evaluator, WhatIf
 
     key = (config.projection, None if scenario is None else scenario_text(scenario))
-    whatif = _WHATIF.get(key)
+    whatif = _WHATIF.pop(key, None)
     if whatif is None:
-        whatif = _WHATIF[key] = WhatIf(config.projection, scenario)
+        whatif = WhatIf(config.projection, scenario)
+    _WHATIF[key] = whatif  # the most recently used last
+    while len(_WHATIF) > _WHATIF_KEPT:  # a scenario per mission (a team-size sweep) must not pile up batches
+        _WHATIF.pop(next(iter(_WHATIF)))
     return Evaluator(whatif, world, copy, steering, seed)
 
 
@@ -119,8 +122,10 @@ def _allocator(config: MissionConfig):
     return make_allocator(config.allocator)
 
 
-#: One ``WhatIf`` (its batch reused) per projection configuration, in this process.
+#: One ``WhatIf`` (its batch reused) per projection configuration and scenario, in this process:
+#: the ``_WHATIF_KEPT`` most recently used.
 _WHATIF: dict = {}
+_WHATIF_KEPT = 4
 
 
 #: [design] A* routes weigh threat by the planner's risk weight of the aircraft's kind (MAV 4,

@@ -214,7 +214,9 @@ def _envelopes(layout: Layout = DEFAULT_LAYOUT):
 
 
 def target_locations(snapshot: MissionSnapshot) -> list[int]:
-    """Per target (suite units ``layout.target_rows``): the index of the task location it sits on."""
+    """Per target (suite units ``layout.target_rows``): the index of the task location it sits on
+    (the layout's ``target_at``, or the one nearest to the target's row in ``snapshot.units``: for
+    a team on its picture, where it believes the target stands)."""
     layout = snapshot.layout
     if layout.target_at is not None:
         return list(layout.target_at)
