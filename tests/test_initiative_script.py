@@ -59,3 +59,14 @@ def test_the_team_sizes_pair_mixed_with_autonomy_flown_by_the_same_team():
     assert [c["uavs"] for c in sizes["cells"]] == [2 * f for f in initiative.FORMATIONS]
     assert all(c["success - autonomous"]["mean"] == pytest.approx(0.5) for c in sizes["cells"])
     assert all(c["autonomous"]["successes"] == 1 for c in sizes["cells"])
+
+
+def test_the_cell_logs_refuse_a_cell_outside_the_sweeps_ranges_before_flying(capsys):
+    import initiative_logs
+
+    for argv in (["--coverage", "1.5", "--errors", "1"], ["--coverage", "0.4", "--errors", "-1"],
+                 ["--coverage", "0", "--errors", "2", "--operators", "0"]):
+        with pytest.raises(SystemExit) as raised:
+            initiative_logs.main(argv)
+        assert raised.value.code == 2
+    assert "--coverage must be in [0, 1]" in capsys.readouterr().err
