@@ -11,14 +11,16 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from hut_mj import arguments
+
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="hut scenario", description="Mission scenarios as TOML files "
                                      "(docs/scenarios.md): write the seeded ones, check and show any.")
     sub = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
     new = sub.add_parser("new", help="write the seeded scenario of mission/hut (or a tiled larger team) as a file")
-    new.add_argument("--seed", type=_count, default=0, help="scenario seed (default 0)")
-    new.add_argument("--packages", type=_positive, default=1,
+    new.add_argument("--seed", type=arguments.seed, default=0, help="scenario seed (default 0)")
+    new.add_argument("--packages", type=arguments.positive, default=1,
                      help="packages of the team side by side, 20 km apart (2: 10 aircraft, 4: 20; default 1)")
     new.add_argument("--formations", type=_formations, default=2,
                      help="formations beside the MAV, the enemy unchanged (1-8: 2 to 16 UAVs; default 2)")
@@ -31,27 +33,10 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
-
-
-def _positive(text: str) -> int:
-    value = _count(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
 def _formations(text: str) -> int:
     from hut_mj.suite.scenario import MAX_FORMATIONS
 
-    value = _count(text)
+    value = arguments.count(text)
     if not 1 <= value <= MAX_FORMATIONS:
         raise argparse.ArgumentTypeError(f"must be from 1 to {MAX_FORMATIONS} (each a scout and an escort), got {value}")
     return value
@@ -149,9 +134,7 @@ def events_of(args: argparse.Namespace, bounds=None) -> tuple:
 
 def add_scenario_flags(parser: argparse.ArgumentParser) -> None:
     """``--seed`` and ``--scenario`` of a command that flies one mission (``hut mission``, ``hut console``)."""
-    from hut_mj.arguments import seed
-
-    parser.add_argument("--seed", type=seed, help="scenario seed (default 0; with --scenario: its dice, default "
+    parser.add_argument("--seed", type=arguments.seed, help="scenario seed (default 0; with --scenario: its dice, default "
                                                     "the file's seed)")
     parser.add_argument("--scenario", type=scenario_file, metavar="FILE.toml|paper",
                         help="fly a scenario file (docs/scenarios.md; paper: the paper's test scenario)")
