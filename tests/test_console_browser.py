@@ -300,6 +300,26 @@ def test_another_page_cannot_frame_the_console(console, page):
         other.close()
 
 
+def test_a_page_whose_pilot_script_comes_late_renders_the_mission(console, browser):
+    """On a loaded machine the mission's first state can come in before pilot.js has run: the page
+    renders it (then ``window.pilot`` is still the element #pilot, not a script's object), and
+    the pilot's panel shows once its script arrives."""
+    page = browser.new_page(viewport={"width": 1600, "height": 1100})
+    errors, held = [], []
+    page.on("pageerror", lambda error: errors.append(str(error)))
+    page.route("**/static/pilot.js", held.append)  # held back until the page has rendered a state
+    try:
+        page.goto(f"{console[1]}/?token={TOKEN}", wait_until="commit")
+        _until(page, "window.hut && window.hut.state() !== null && document.querySelector('#clock').textContent", 30_000)
+        assert held and page.evaluate("window.hut.pilot") is None
+        held[0].continue_()
+        _until(page, "window.hut.pilot && document.querySelector('#pilot-state').textContent", 30_000)
+        assert "under its autopilot" in page.text_content("#pilot-state")
+        assert not errors, errors
+    finally:
+        page.close()
+
+
 # ---------------------------------------------------------------------------- the person's initiative
 
 #: A gamepad the page's script can read (a headless browser has none): ``window.__pad`` is what
@@ -412,12 +432,12 @@ def test_the_mav_flown_by_hand_from_the_keyboard_turns_and_goes_back_to_its_auto
     for _ in range(6):  # 6 x 5 deg: a right bank of 30 deg; the rest is left to the autopilot
         page.keyboard.press("ArrowRight")
     page.keyboard.press("PageUp")
-    assert page.evaluate("window.pilot.state().set.roll") == 30
+    assert page.evaluate("window.hut.pilot.state().set.roll") == 30
     # at most one fly command each 250 ms: the mission has every setpoint after the last one
     _until(page, "(window.hut.state().manual.MAV || {}).roll === 30 && window.hut.state().manual.MAV.altitude "
-           "=== window.pilot.state().set.altitude", timeout=30_000)
+           "=== window.hut.pilot.state().set.altitude", timeout=30_000)
     manual = _state(page)["manual"]["MAV"]
-    assert manual["speed"] is None and manual["altitude"] == page.evaluate("window.pilot.state().set.altitude")
+    assert manual["speed"] is None and manual["altitude"] == page.evaluate("window.hut.pilot.state().set.altitude")
     assert abs(manual["altitude"] - (before["altitude"] + 50)) <= 20  # 50 m up from where it was (to 10 m)
     assert "flown by hand" in page.locator("#pilot-state").inner_text()
     start = _mav(page)
@@ -435,7 +455,7 @@ def test_the_mav_flown_by_hand_from_the_keyboard_turns_and_goes_back_to_its_auto
     _until(page, "window.hut.messages().some(m => m.kind === 'finish' && "
            "m.text.includes('MAV drops the operator\\'s command'))", timeout=30_000)
     assert "under its autopilot" in page.locator("#pilot-state").inner_text()
-    assert page.evaluate("window.pilot.state().on") is False
+    assert page.evaluate("window.hut.pilot.state().on") is False
     # the pilot's stream of fly commands is one line of the list, not one line a command
     assert page.locator("#messages .msg[data-fly]").count() >= 1
 

@@ -7,6 +7,10 @@ const S = {
   scenario: null, now: null, messages: [], tracks: [], selected: null,
   wall: 0, threatKey: "", threat: null, ws: null, planShown: null, plansKey: "",
   holding: false, heldAtEnd: false, answer: null,
+  // the renders of the page's other scripts (pilot.js), called after the page's own; a script
+  // registers here rather than as a global: `window.pilot` names the element #pilot until a
+  // script assigns it, and a message may come in before the next script has run
+  panels: [],
 };
 const $ = (id) => document.getElementById(id);
 
@@ -556,7 +560,7 @@ function render() {
     view.innerHTML = '<div class="note">3D view off (hut console --no-3d)</div>';
   }
   renderTable(); renderUnknown(); updateProposals(); drawMap(); drawGantt(); renderPlans();
-  if (window.pilot) window.pilot.render();
+  for (const panel of S.panels) panel();
 }
 
 function tick() { if (S.now) updateProposals(); }

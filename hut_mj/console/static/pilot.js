@@ -149,5 +149,8 @@
   document.addEventListener("keydown", keydown);
   $("release").onclick = release;
   setInterval(() => { poll(); flush(); }, 50);
-  window.pilot = { render, state: () => ({ on: P.on, set: { ...P.set }, pad: P.pad }) };
+  S.panels.push(render);
+  render();  // the mission's state may have come in before this script ran
+  // for tests and scripts: the page's hand on the MAV
+  window.hut.pilot = { render, state: () => ({ on: P.on, set: { ...P.set }, pad: P.pad }) };
 })();
