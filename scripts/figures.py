@@ -200,7 +200,7 @@ register(Figure("crosscheck", ["hut", "crosscheck", "jsbsim", "--out", "{out}/cr
 register(Figure("allocation-curves", ["{python}", "scripts/train_allocation.py", "--seeds", "0-2", "--out", "{out}",
                                       "--runs-dir", "runs"], "allocation_curves.json", {"table": allocation_curves},
                 [("allocation_curves.png", "allocation_curves.png")]))
-register(Figure("allocation", ["hut", "experiment", "allocation", "--seeds", "7000-7007", "--ray", "--num-cpus", "2", "--out",
+register(Figure("allocation", ["hut", "experiment", "allocation", "--seeds", "7000-7023", "--ray", "--num-cpus", "2", "--out",
                                "{out}"], "allocation.json",
                 {"readme": allocation_readme, "docs": allocation_readme}, [("allocation.png", "allocation.png")]))
 

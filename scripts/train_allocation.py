@@ -3,28 +3,32 @@ the learning curves over the seeds.
 
     python scripts/train_allocation.py --seeds 0-2 --out OUT          # runs/allocation-seed{0,1,2}
     python scripts/train_allocation.py --seeds 0-2 --out OUT --ray    # the seeds as Ray tasks
-    python scripts/train_allocation.py --ship runs/allocation-seed0   # its policy -> rl/checkpoints
+    python scripts/train_allocation.py --ship runs/allocation-seed1   # its policy -> rl/checkpoints
+    python scripts/train_allocation.py --seeds 0-2 --ship best        # the best run of the seeds
 
 A run directory that holds a finished run (``curve.json`` and ``policy.pt`` of the same
 configuration) is reused, not retrained (``--force`` retrains). OUT gets
 ``allocation_curves.json`` (every run's missions and curves) and ``allocation_curves.png``.
-The shipped ``rl/checkpoints/allocation.pt`` is run seed 0's last networks.
+The shipped ``rl/checkpoints/allocation.pt`` is ``--ship best`` of seeds 0-2: the last networks
+of the run with the highest mean allocation reward over its last ``WINDOW`` training missions
+(chosen on training scenarios only, never on the held-out ones of ``hut experiment allocation``).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT)]
 
 from hut_mj.cli import seed_list  # noqa: E402
 from hut_mj.mission import allocation_train as training  # noqa: E402
-from hut_mj.outputs import save_figure, write_json  # noqa: E402
+from hut_mj.outputs import save_figure, write_atomic, write_json  # noqa: E402
 
 SHIPPED = ROOT / "rl" / "checkpoints" / "allocation.pt"
 #: Running means of the curves, missions.
@@ -54,21 +58,38 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--force", action="store_true", help="retrain runs that are there already")
     parser.add_argument("--ray", action="store_true", help="train the seeds as Ray tasks (pip install -e '.[ray]')")
     parser.add_argument("--num-cpus", type=int, help="cores of the local Ray (default: all)")
-    parser.add_argument("--ship", type=Path, metavar="RUN_DIR",
-                        help="copy RUN_DIR/policy.pt to rl/checkpoints/allocation.pt (and do nothing else)")
+    parser.add_argument("--ship", metavar="RUN_DIR|best",
+                        help="copy RUN_DIR/policy.pt to rl/checkpoints/allocation.pt (and do nothing else); 'best': "
+                             f"the finished run of --seeds in --runs-dir with the highest mean reward over its last "
+                             f"{WINDOW} training missions")
     args = parser.parse_args(argv)
     if args.ship is not None:
-        source = args.ship / "policy.pt"
+        if args.ship == "best":
+            scores = {}
+            for seed in args.seeds:
+                data = finished(run_dir(args.runs_dir, seed), training.config_dict(
+                    training.AllocationTrainConfig(seed=seed, **_overrides(args))))
+                if data is None:
+                    parser.error(f"--ship best: run seed {seed} is not finished in {args.runs_dir} with this "
+                                 "configuration (train it first, with the same --steps and --num-envs)")
+                scores[seed] = float(np.mean([m["return"] for m in data["missions"][-WINDOW:]]))
+            best = max(scores, key=lambda seed: (scores[seed], -seed))
+            print("last-" + str(WINDOW) + " reward: " + ", ".join(f"seed {s} {v:.1f}" for s, v in scores.items())
+                  + f"; shipping seed {best}")
+            ship = run_dir(args.runs_dir, best)
+        else:
+            ship = Path(args.ship)
+        source = ship / "policy.pt"
         if not source.is_file():
             parser.error(f"--ship {args.ship}: no policy.pt there (train the run first)")
         from hut_mj.mission.allocation_policy import load_policy
 
         load_policy(source)  # an allocation policy, or a clear error
-        shutil.copyfile(source, SHIPPED)
+        write_atomic(SHIPPED, source.read_bytes())
         print(f"shipped {source} -> {SHIPPED.relative_to(ROOT)}")
         return 0
-    overrides = {k: v for k, v in (("steps", args.steps), ("num_envs", args.num_envs)) if v is not None}
-    configs = {seed: training.config_dict(training.AllocationTrainConfig(seed=seed, **overrides)) for seed in args.seeds}
+    configs = {seed: training.config_dict(training.AllocationTrainConfig(seed=seed, **_overrides(args)))
+               for seed in args.seeds}
     runs: dict[int, dict] = {}
     todo = []
     for seed, config in configs.items():
@@ -82,7 +103,8 @@ def main(argv: list[str] | None = None) -> int:
         from hut_mj.scaleout import RayOptions, Unit, run_units
 
         units = [Unit(f"seed {seed}", training.train_unit,
-                      dict(config=configs[seed], run_dir=str(run_dir(args.runs_dir, seed)))) for seed in todo]
+                      dict(config=configs[seed], run_dir=str(run_dir(args.runs_dir, seed)), progress=not args.ray))
+                 for seed in todo]
         ray = RayOptions(num_cpus=args.num_cpus) if args.ray else None
         results = run_units(units, ray, desc="train allocation")
         for seed in todo:
@@ -100,10 +122,12 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def _overrides(args) -> dict:
+    return {k: v for k, v in (("steps", args.steps), ("num_envs", args.num_envs)) if v is not None}
+
+
 def summarize(runs: dict[int, dict]) -> dict:
     """Every run's curve, its first and last ``WINDOW`` missions, and the mean over the seeds."""
-    import numpy as np
-
     out = {"window": WINDOW, "runs": {}}
     for seed, run in sorted(runs.items()):
         missions = run["missions"]

@@ -326,14 +326,48 @@ def test_the_vector_allocation_view_refuses_bad_answers():
 SHIPPED = Path(__file__).resolve().parents[1] / "rl" / "checkpoints" / "allocation.pt"
 
 
-def test_the_shipped_allocator_is_run_seed_0_and_answers_as_it_was_trained():
+def test_train_allocation_trains_a_run_reuses_it_and_ships_only_a_policy(tmp_path):
+    """scripts/train_allocation.py end to end on two steps of two missions: the run's files, a
+    policy that loads and answers as the run recorded, the finished run reused, --ship's refusal.
+    (Not capsys: skrl's logger keeps the stream it was imported under, which capsys closes.)"""
+    import contextlib
+    import importlib.util
+    import io
+
+    from hut_mj.mission.allocation_policy import load_policy
+
+    spec = importlib.util.spec_from_file_location("train_allocation", SHIPPED.parents[2] / "scripts" / "train_allocation.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    args = ["--seeds", "3", "--steps", "2", "--num-envs", "2", "--runs-dir", str(tmp_path / "runs")]
+    assert script.main(args + ["--out", str(tmp_path / "out")]) == 0
+    run = tmp_path / "runs" / "allocation-seed3"
+    curve = json.loads((run / "curve.json").read_text())
+    assert curve["config"]["steps"] == 2 and curve["missions"] and curve["config"]["seed"] == 3
+    assert all(m["scenario"] >= 230_000 for m in curve["missions"])  # the run's own training scenarios
+    policy = load_policy(run / "policy.pt")
+    for agent in ARMED:
+        got = [policy.probabilities({agent: np.array(x, np.float32)})[agent]
+               for x in curve["reference"][agent]["observations"]]
+        assert got == pytest.approx(curve["reference"][agent]["p_suppress"], abs=1e-5)
+    assert (tmp_path / "out" / "allocation_curves.png").stat().st_size > 0
+    said = io.StringIO()
+    with contextlib.redirect_stderr(said):
+        assert script.main(args) == 0
+        with pytest.raises(SystemExit):
+            script.main(["--ship", str(tmp_path)])
+    assert "seed 3: reusing" in said.getvalue() and "no policy.pt there" in said.getvalue()
+
+
+def test_the_shipped_allocator_is_run_seed_1_and_answers_as_it_was_trained():
     from hut_mj.mission.allocation_policy import load_policy
     from hut_mj.mission.allocation_train import AllocationTrainConfig, config_dict
 
     policy = load_policy()
     assert policy.meta["path"] == str(SHIPPED)
-    # the documented run: seed 0 of scripts/train_allocation.py with the default configuration
-    assert policy.meta["config"] == config_dict(AllocationTrainConfig(seed=0))
+    # the documented run: `scripts/train_allocation.py --seeds 0-2 --ship best` with the default
+    # configuration chose seed 1 (docs/marl.md)
+    assert policy.meta["config"] == config_dict(AllocationTrainConfig(seed=1))
     reference = policy.meta["progress"]["reference"]
     for agent in ARMED:
         got = [policy.probabilities({agent: np.array(x, np.float32)})[agent] for x in reference[agent]["observations"]]

@@ -1,7 +1,7 @@
 """Train the weapon allocation with skrl's MAPPO on ``AllocationVectorEnv``.
 
     python scripts/train_allocation.py --seeds 0-2            # three runs, learning curves
-    python scripts/train_allocation.py --ship runs/allocation-seed0   # ship run 0's policy
+    python scripts/train_allocation.py --seeds 0-2 --ship best   # ship the best run's policy
 
 Why skrl: of the libraries that train MAPPO/IPPO on PettingZoo-style environments, it installs
 beside the project's CPU torch 2.13.0 without pulling another torch (BenchMARL pins a TorchRL
@@ -37,10 +37,9 @@ TRAINING_SEED = 200_000
 
 @dataclass
 class AllocationTrainConfig:
-    """Every setting of an allocation training run ([design]: sized so that three seeds train
-    side by side in well under an hour on a shared 2-core machine, about 7 CPU-minutes and 37
-    missions a run: a run that shows the pipeline, not a trained allocator; give ``steps`` for a
-    real budget; skrl's MAPPO defaults otherwise).
+    """Every setting of an allocation training run ([design]: ``steps`` sized so that three seeds
+    train side by side in about an hour on a 2-core machine, 80 steps of 4 missions, about 20
+    updates and 180 missions a run; skrl's MAPPO defaults otherwise).
 
     Attributes:
         seed: The run's seed (skrl's, torch's, numpy's; and its training scenarios).
@@ -60,7 +59,7 @@ class AllocationTrainConfig:
     """
 
     seed: int = 0
-    steps: int = 16
+    steps: int = 80
     num_envs: int = 4
     rollouts: int = 4
     learning_epochs: int = 8
@@ -201,7 +200,10 @@ def train(config: AllocationTrainConfig, run_dir: str | Path, progress: bool = T
                       action_spaces=wrapped.action_spaces, device="cpu", cfg=cfg)
         trainer = SequentialTrainer(env=wrapped, agents=agent,
                                     cfg={"timesteps": config.steps, "headless": True,
-                                         "disable_progressbar": not progress})
+                                         "disable_progressbar": not progress,
+                                         # skrl would keep the missions until the interpreter exits
+                                         # (and log to a stream that may be gone by then)
+                                         "close_environment_at_exit": False})
         trainer.train()
         networks = {name: models[name]["policy"].net for name in ARMED}
         wall = time.perf_counter() - started
@@ -245,9 +247,10 @@ def config_from_dict(data: dict[str, Any]) -> AllocationTrainConfig:
     return AllocationTrainConfig(**data)
 
 
-def train_unit(config: dict[str, Any], run_dir: str) -> dict[str, Any]:
-    """One run as a unit of a sweep (``hut_mj.scaleout``)."""
-    return train(config_from_dict(config), run_dir, progress=False)
+def train_unit(config: dict[str, Any], run_dir: str, progress: bool = False) -> dict[str, Any]:
+    """One run as a unit of a sweep (``hut_mj.scaleout``); ``progress`` shows skrl's bar of its
+    steps (for runs in this process, not Ray tasks)."""
+    return train(config_from_dict(config), run_dir, progress=progress)
 
 
 def curve(missions: list[dict[str, Any]], window: int = 40) -> dict[str, list[float]]:
