@@ -68,7 +68,7 @@ from figure_tables import (  # noqa: E402  the renderers of every block
 from mission_tables import (  # noqa: E402
     initiative_ablations, initiative_sizes, initiative_sweep, mav_tasks, modes_operators, team_model_table,
     whatif_calibration)
-from marl_tables import allocation_curves, allocation_readme  # noqa: E402
+from marl_tables import allocation_curves, allocation_readme, allocation_run_line  # noqa: E402
 
 
 # ---------------------------------------------------------------------------- registry
@@ -203,6 +203,10 @@ register(Figure("allocation-curves", ["{python}", "scripts/train_allocation.py",
 register(Figure("allocation", ["hut", "experiment", "allocation", "--seeds", "7000-7023", "--ray", "--num-cpus", "2", "--out",
                                "{out}"], "allocation.json",
                 {"readme": allocation_readme, "docs": allocation_readme}, [("allocation.png", "allocation.png")]))
+for _seed in (0, 2):  # the runs not shipped (scripts/train_allocation.py --ship best chose seed 1)
+    register(Figure(f"allocation-seed{_seed}", ["hut", "experiment", "allocation", "--seeds", "7000-7023", "--allocator",
+                                              f"runs/allocation-seed{_seed}/policy.pt", "--ray", "--num-cpus", "2",
+                                              "--out", "{out}"], "allocation.json", {"line": allocation_run_line}))
 
 
 def stored(name: str) -> dict | None:

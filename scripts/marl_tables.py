@@ -39,6 +39,22 @@ def allocation_readme(data: dict) -> str:
             + "\n".join(f"- {line}" for line in lines) + "\n")
 
 
+def allocation_run_line(data: dict) -> str:
+    """One line: a training run's policy (``--allocator FILE.pt``) against the planner's allocation."""
+    f = data["result"]
+    parts = []
+    for events in EVENTS:
+        p = f["paired"][events]["learned - planner"]
+        a = f["conditions"][f"learned, {events}"]["allocation"]
+        parts.append(f"{events}: success {signed(p['success']['mean'], p['success']['se'])}, missiles fired "
+                     f"{signed(p['missiles_fired']['mean'], p['missiles_fired']['se'])}, aircraft lost "
+                     f"{signed(p['aircraft_lost']['mean'], p['aircraft_lost']['se'])} "
+                     f"({100 * a['suppress_share']:.0f} % of decisions suppress)")
+    seeds = f["seeds"]
+    return (f"`hut experiment allocation --seeds {seeds[0]}-{seeds[-1]} --allocator {f['allocator']}`, minus the "
+            f"planner, paired on the {len(seeds)} held-out scenarios: " + "; ".join(parts) + ".\n")
+
+
 def _part(missions: list[dict]) -> dict[str, float]:
     suppress = [x for m in missions for x in m["suppress"]]
     return {"return": sum(m["return"] for m in missions) / len(missions),
