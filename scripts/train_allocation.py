@@ -21,8 +21,6 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT)]
 
@@ -72,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
                 if data is None:
                     parser.error(f"--ship best: run seed {seed} is not finished in {args.runs_dir} with this "
                                  "configuration (train it first, with the same --steps and --num-envs)")
-                scores[seed] = float(np.mean([m["return"] for m in data["missions"][-WINDOW:]]))
+                scores[seed] = summarize({seed: data})["runs"][str(seed)]["last"]["return"]
             best = max(scores, key=lambda seed: (scores[seed], -seed))
             print("last-" + str(WINDOW) + " reward: " + ", ".join(f"seed {s} {v:.1f}" for s, v in scores.items())
                   + f"; shipping seed {best}")
@@ -86,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
 
         load_policy(source)  # an allocation policy, or a clear error
         write_atomic(SHIPPED, source.read_bytes())
-        print(f"shipped {source} -> {SHIPPED.relative_to(ROOT)}")
+        print(f"shipped {source} -> {SHIPPED}")
         return 0
     configs = {seed: training.config_dict(training.AllocationTrainConfig(seed=seed, **_overrides(args)))
                for seed in args.seeds}
@@ -128,6 +126,8 @@ def _overrides(args) -> dict:
 
 def summarize(runs: dict[int, dict]) -> dict:
     """Every run's curve, its first and last ``WINDOW`` missions, and the mean over the seeds."""
+    import numpy as np
+
     out = {"window": WINDOW, "runs": {}}
     for seed, run in sorted(runs.items()):
         missions = run["missions"]

@@ -356,7 +356,13 @@ def test_train_allocation_trains_a_run_reuses_it_and_ships_only_a_policy(tmp_pat
         assert script.main(args) == 0
         with pytest.raises(SystemExit):
             script.main(["--ship", str(tmp_path)])
+        with pytest.raises(SystemExit):
+            script.main(["--seeds", "3-4"] + args[2:] + ["--ship", "best"])  # seed 4 is not trained
     assert "seed 3: reusing" in said.getvalue() and "no policy.pt there" in said.getvalue()
+    assert "run seed 4 is not finished" in said.getvalue()
+    script.SHIPPED = tmp_path / "shipped.pt"  # not the project's checkpoint
+    assert script.main(args + ["--ship", "best"]) == 0
+    assert script.SHIPPED.read_bytes() == (run / "policy.pt").read_bytes()
 
 
 def test_the_shipped_allocator_is_run_seed_1_and_answers_as_it_was_trained():
