@@ -11,6 +11,13 @@ ALLOCATORS = (("planner", "planner (by cost)"), ("learned", "learned (MAPPO)"), 
 EVENTS = ("random events", "no events")
 
 
+def _learned_minus_planner(p: dict) -> str:
+    """Success, missiles fired and aircraft lost of a paired ``learned - planner`` difference."""
+    return (f"success {signed(p['success']['mean'], p['success']['se'])}, missiles fired "
+            f"{signed(p['missiles_fired']['mean'], p['missiles_fired']['se'])}, aircraft lost "
+            f"{signed(p['aircraft_lost']['mean'], p['aircraft_lost']['se'])}")
+
+
 def allocation_readme(data: dict) -> str:
     f = data["result"]
     rows = []
@@ -27,9 +34,7 @@ def allocation_readme(data: dict) -> str:
     lines = []
     for events in EVENTS:
         p = f["paired"][events]["learned - planner"]
-        lines.append(f"{events}: success {signed(p['success']['mean'], p['success']['se'])}, missiles fired "
-                     f"{signed(p['missiles_fired']['mean'], p['missiles_fired']['se'])}, aircraft lost "
-                     f"{signed(p['aircraft_lost']['mean'], p['aircraft_lost']['se'])}, mission time "
+        lines.append(f"{events}: {_learned_minus_planner(p)}, mission time "
                      f"{signed(p['mission_time']['mean'], p['mission_time']['se'], 0)} s")
     return (f"`hut experiment allocation --seeds {seeds[0]}-{seeds[-1]}` on {len(seeds)} held-out scenarios "
             f"(the same in every condition; allocator `{f['allocator']}`):\n\n"
@@ -46,10 +51,7 @@ def allocation_run_line(data: dict) -> str:
     for events in EVENTS:
         p = f["paired"][events]["learned - planner"]
         a = f["conditions"][f"learned, {events}"]["allocation"]
-        parts.append(f"{events}: success {signed(p['success']['mean'], p['success']['se'])}, missiles fired "
-                     f"{signed(p['missiles_fired']['mean'], p['missiles_fired']['se'])}, aircraft lost "
-                     f"{signed(p['aircraft_lost']['mean'], p['aircraft_lost']['se'])} "
-                     f"({100 * a['suppress_share']:.0f} % of decisions suppress)")
+        parts.append(f"{events}: {_learned_minus_planner(p)} ({100 * a['suppress_share']:.0f} % of decisions suppress)")
     seeds = f["seeds"]
     return (f"`hut experiment allocation --seeds {seeds[0]}-{seeds[-1]} --allocator {f['allocator']}`, minus the "
             f"planner, paired on the {len(seeds)} held-out scenarios: " + "; ".join(parts) + ".\n")
